@@ -1,0 +1,456 @@
+"""The records that flow ingest → fit → optimize → viz.
+
+Frozen dataclasses in SI units (radians, metres, seconds, newtons), arrays
+float64 with time on axis 0, made read-only on construction. Each stage is a
+function from records to records; nothing is filled in place.
+
+- :class:`Session` — what ingest read: film points in the table frame, the
+  force log, settings, a lazy handle on the video.
+- :class:`FitResult` — what fit found, including the :class:`TakeoffProblem`.
+- :class:`TakeoffProblem` — everything NP(1..n) needs; also read directly from
+  ``problem.toml``.
+- :class:`StagedSolution` — the staged optimum, one row per stage (row 0 = start).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump.core.body import LANDMARKS, SegmentParameters
+from skijump.core.settings import (
+    Aerodynamics,
+    Athlete,
+    Hill,
+    MomentumModel,
+    OptimizeSettings,
+    SolverMethod,
+    StageBox,
+)
+
+__all__ = [
+    "ForceCoefficients",
+    "TakeoffProblem",
+    "StagedSolution",
+    "CalibrationReport",
+    "FilmPoints",
+    "ForceLog",
+    "VideoSource",
+    "SyncSettings",
+    "FilterSettings",
+    "LiftDragTable",
+    "Session",
+    "Kinematics",
+    "ForceFitReport",
+    "FitResult",
+]
+
+
+def _freeze(record: Any) -> None:
+    """Make every ndarray field a read-only float64 (or int/bool) copy."""
+    for f in fields(record):
+        value = getattr(record, f.name)
+        if isinstance(value, np.ndarray):
+            array = np.array(value, dtype=value.dtype if value.dtype.kind in "biu" else np.float64)
+            array.setflags(write=False)
+            object.__setattr__(record, f.name, array)
+
+
+def _check_shape(record: Any, name: str, shape: tuple[int | None, ...]) -> None:
+    value = getattr(record, name)
+    if value is None:
+        return
+    ok = value.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, value.shape,
+                                                                              strict=True))
+    if not ok:
+        raise ValueError(f"{type(record).__name__}.{name}: expected shape {shape}, "
+                         f"got {value.shape}")
+
+
+@dataclass(frozen=True)
+class ForceCoefficients:
+    """Coefficients of Eq. (3.6), F = aθ3² + bθ3 + cθ4² + eθ4 + fθ3θ4 + h.
+
+    In newtons with θ in radians (the paper printed gram-force; MODEL.md, "Units").
+    """
+
+    a: float
+    b: float
+    c: float
+    e: float
+    f: float
+    h: float
+
+    def as_array(self) -> NDArray[np.float64]:
+        """``[a, b, c, e, f, h]`` [N, with θ in rad]."""
+        return np.array([self.a, self.b, self.c, self.e, self.f, self.h])
+
+    @classmethod
+    def from_array(cls, values: Any) -> ForceCoefficients:
+        a, b, c, e, f, h = (float(v) for v in values)
+        return cls(a, b, c, e, f, h)
+
+    def as_dict(self) -> dict[str, float]:
+        return {k: getattr(self, k) for k in "abcefh"}
+
+
+@dataclass(frozen=True)
+class TakeoffProblem:
+    """Everything the staged programs NP(1..n) need, resolved and in SI.
+
+    Attributes
+    ----------
+    total_mass_kg
+        m: body + skis [kg].
+    inertia_kgm2
+        I2..I7 about each segment's centre of mass [kg·m²], shape ``(6,)``.
+    frontal_area_m2
+        S2..S5 of Eq. (3.5) [m²], shape ``(4,)``.
+    force
+        F(θ3, θ4) of Eq. (3.6), in N with θ in rad.
+    takeoff_duration_s
+        T [s].
+    lift_drag_ratio
+        K_1..K_n, one per stage [-], shape ``(n,)``.
+    initial_velocity_mps
+        (v1⁰, v2⁰) [m/s], shape ``(2,)``.
+    initial_posture_rad, final_posture_rad
+        θ⁰ and θ^T of the motion law (3.8) [rad], shape ``(4,)``.
+    friction_coefficient
+        μ [-].
+    gravity_mps2, air_density_kgpm3
+        g [m/s²] and ρ [kg/m³].
+    table_inclination_rad
+        Slope of the table below horizontal [rad]; gravity is resolved into the
+        table frame (0 in the paper; see SESSION_FORMAT.md).
+    segments
+        Segment masses, lengths, centres of mass; needed for
+        ``angular_momentum = "exact"``, optional otherwise.
+    method, grid_step_rad, stage_box, angular_momentum
+        The solver choices (SESSION_FORMAT.md, ``[optimize]``).
+    """
+
+    total_mass_kg: float
+    inertia_kgm2: NDArray[np.float64]
+    frontal_area_m2: NDArray[np.float64]
+    force: ForceCoefficients
+    takeoff_duration_s: float
+    lift_drag_ratio: NDArray[np.float64]
+    initial_velocity_mps: NDArray[np.float64]
+    initial_posture_rad: NDArray[np.float64]
+    final_posture_rad: NDArray[np.float64]
+    friction_coefficient: float = 0.0
+    gravity_mps2: float = 9.8
+    air_density_kgpm3: float = 1.225
+    table_inclination_rad: float = 0.0
+    segments: SegmentParameters | None = None
+    method: SolverMethod = SolverMethod.CERTIFIED
+    grid_step_rad: float = float(np.radians(0.5))
+    stage_box: StageBox = StageBox.ENVELOPE
+    angular_momentum: MomentumModel = MomentumModel.PAPER
+
+    def __post_init__(self) -> None:
+        for name in ("inertia_kgm2", "frontal_area_m2", "lift_drag_ratio",
+                     "initial_velocity_mps", "initial_posture_rad", "final_posture_rad"):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=np.float64))
+        _freeze(self)
+        for name, shape in (("inertia_kgm2", (6,)), ("frontal_area_m2", (4,)),
+                            ("lift_drag_ratio", (None,)), ("initial_velocity_mps", (2,)),
+                            ("initial_posture_rad", (4,)), ("final_posture_rad", (4,))):
+            _check_shape(self, name, shape)
+        if self.angular_momentum is MomentumModel.EXACT and self.segments is None:
+            raise ValueError("TakeoffProblem: angular_momentum 'exact' needs segments")
+
+    @property
+    def stages(self) -> int:
+        """n, the number of stages."""
+        return int(self.lift_drag_ratio.shape[0])
+
+    @property
+    def stage_duration_s(self) -> float:
+        """Δt = T / n [s]."""
+        return self.takeoff_duration_s / self.stages
+
+
+@dataclass(frozen=True)
+class StagedSolution:
+    """The staged optimum: row 0 is the start, row j the optimum of NP(j).
+
+    Attributes
+    ----------
+    time_s
+        t_j = jΔt [s], shape ``(n+1,)``, 0 at take-off start.
+    lift_drag_ratio
+        K_j [-], shape ``(n+1,)``, NaN in row 0.
+    posture_rad
+        θ2..θ5 [rad], shape ``(n+1, 4)``.
+    velocity_mps
+        (v1, v2) of the centre of mass [m/s], shape ``(n+1, 2)``.
+    force_n
+        F(θ3^j, θ4^j) [N], shape ``(n+1,)``.
+    momentum_residual
+        Residual of the stage's momentum constraint [kg·m²·rad], shape ``(n+1,)``;
+        0 in row 0.
+    optimality_gap_mps
+        Proved upper bound minus achieved speed per stage [m/s], shape
+        ``(n+1,)``; NaN where the method proves nothing (grid), 0 in row 0.
+    method
+        The solver that produced it.
+    """
+
+    time_s: NDArray[np.float64]
+    lift_drag_ratio: NDArray[np.float64]
+    posture_rad: NDArray[np.float64]
+    velocity_mps: NDArray[np.float64]
+    force_n: NDArray[np.float64]
+    momentum_residual: NDArray[np.float64]
+    optimality_gap_mps: NDArray[np.float64]
+    method: SolverMethod
+
+    def __post_init__(self) -> None:
+        _freeze(self)
+        n1 = self.time_s.shape[0]
+        for name, shape in (("lift_drag_ratio", (n1,)), ("posture_rad", (n1, 4)),
+                            ("velocity_mps", (n1, 2)), ("force_n", (n1,)),
+                            ("momentum_residual", (n1,)), ("optimality_gap_mps", (n1,))):
+            _check_shape(self, name, shape)
+
+    @property
+    def speed_mps(self) -> NDArray[np.float64]:
+        """v = √(v1² + v2²) per row [m/s]."""
+        return np.hypot(self.velocity_mps[:, 0], self.velocity_mps[:, 1])
+
+    @property
+    def takeoff_angle_rad(self) -> float:
+        """atan2(v2, v1) at the last stage [rad]."""
+        v1, v2 = self.velocity_mps[-1]
+        return float(np.arctan2(v2, v1))
+
+
+@dataclass(frozen=True)
+class CalibrationReport:
+    """How image points were taken to metres."""
+
+    method: str  # "homography" | "scale" | "none" (points already in m/mm)
+    control_points: int = 0
+    reprojection_rms_px: float = float("nan")
+    reprojection_rms_m: float = float("nan")
+
+
+@dataclass(frozen=True)
+class FilmPoints:
+    """Digitised landmarks, in metres in the table frame.
+
+    Attributes
+    ----------
+    source
+        The points file.
+    frame
+        Frame numbers as in the file, consecutive integers, shape ``(n,)``.
+    time_s
+        ``frame / fps`` [s], shape ``(n,)`` (OUTPUTS.md: the film's clock).
+    fps
+        Frame rate [1/s].
+    position_m
+        Landmarks in the table frame [m], shape ``(n, 9, 2)`` in the order of
+        :data:`~skijump.core.body.LANDMARKS`; x along the table in the direction
+        of travel, y perpendicular, up. NaN where a point was not digitised.
+    image_px
+        The same points in the film's image coordinates (x right, y down) [px],
+        shape ``(n, 9, 2)``, or ``None`` when the points were not in pixels.
+    table_to_image
+        3×3 homography taking table-frame metres to image pixels (y down), or
+        ``None`` without an image.
+    calibration
+        How pixels became metres, with the reprojection error.
+    takeoff_start_frame, takeoff_end_frame
+        Events marked while digitising (frame numbers), if any.
+    """
+
+    source: Path
+    frame: NDArray[np.int64]
+    time_s: NDArray[np.float64]
+    fps: float
+    position_m: NDArray[np.float64]
+    image_px: NDArray[np.float64] | None = None
+    table_to_image: NDArray[np.float64] | None = None
+    calibration: CalibrationReport = field(default_factory=lambda: CalibrationReport("none"))
+    takeoff_start_frame: int | None = None
+    takeoff_end_frame: int | None = None
+
+    def __post_init__(self) -> None:
+        _freeze(self)
+        n = self.frame.shape[0]
+        _check_shape(self, "time_s", (n,))
+        _check_shape(self, "position_m", (n, len(LANDMARKS), 2))
+        _check_shape(self, "image_px", (n, len(LANDMARKS), 2))
+        _check_shape(self, "table_to_image", (3, 3))
+
+    @property
+    def landmarks(self) -> tuple[str, ...]:
+        return LANDMARKS
+
+    def landmark(self, name: str) -> NDArray[np.float64]:
+        """One landmark's trajectory [m], shape ``(n, 2)``."""
+        return self.position_m[:, LANDMARKS.index(name), :]
+
+
+@dataclass(frozen=True)
+class ForceLog:
+    """The take-off table's force plate, in the table frame.
+
+    Attributes
+    ----------
+    source
+        The log file.
+    time_s
+        Force-plate clock [s], shape ``(m,)``, increasing.
+    normal_n
+        Force perpendicular to the table, on the jumper, up positive [N], shape ``(m,)``.
+    tangential_n
+        Force along the table [N], shape ``(m,)``; NaN when the log has none.
+    valid
+        False for samples flagged NaN or saturated, shape ``(m,)``.
+    rate_hz
+        Sample rate [Hz].
+    threshold_n
+        Loaded/unloaded threshold for event detection [N].
+    """
+
+    source: Path
+    time_s: NDArray[np.float64]
+    normal_n: NDArray[np.float64]
+    tangential_n: NDArray[np.float64]
+    valid: NDArray[np.bool_]
+    rate_hz: float
+    threshold_n: float = 50.0
+
+    def __post_init__(self) -> None:
+        _freeze(self)
+        m = self.time_s.shape[0]
+        for name in ("normal_n", "tangential_n", "valid"):
+            _check_shape(self, name, (m,))
+
+
+@dataclass(frozen=True)
+class VideoSource:
+    """A lazy handle on the film: checked on ingest, decoded only by viz."""
+
+    path: Path
+    frame_count: int
+    fps: float
+    width_px: int
+    height_px: int
+
+
+@dataclass(frozen=True)
+class SyncSettings:
+    """``[sync]``: the force-plate time of film frame 0, or how to find it."""
+
+    film_offset_s: float | None = 0.0
+    method: str = "offset"  # "offset" | "takeoff-end"
+
+
+@dataclass(frozen=True)
+class FilterSettings:
+    """``[filter]`` (optional): low-pass cut-off and the longest gap a spline may bridge."""
+
+    cutoff_hz: float | None = None  # None: residual analysis (Winter)
+    order: int = 2
+    max_gap_frames: int = 5
+
+
+@dataclass(frozen=True)
+class LiftDragTable:
+    """``wind_tunnel.csv``: K measured at postures, for interpolation by posture."""
+
+    source: Path
+    posture_rad: NDArray[np.float64]  # (k, 4)
+    lift_drag_ratio: NDArray[np.float64]  # (k,)
+
+    def __post_init__(self) -> None:
+        _freeze(self)
+
+
+@dataclass(frozen=True)
+class Session:
+    """One jump, read and validated: what ingest hands to fit."""
+
+    session_id: str
+    root: Path
+    athlete: Athlete
+    hill: Hill
+    film: FilmPoints
+    force: ForceLog
+    aerodynamics: Aerodynamics
+    optimize: OptimizeSettings
+    sync: SyncSettings = field(default_factory=SyncSettings)
+    filter: FilterSettings = field(default_factory=FilterSettings)
+    video: VideoSource | None = None
+    lift_drag_table: LiftDragTable | None = None
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """The filmed motion after filtering, one row per film frame.
+
+    ``posture_rad`` (n, 4) θ2..θ5; ``com_m`` (n, 2) and ``com_velocity_mps`` (n, 2)
+    in the table frame; ``force_n`` (n,) the normal force resampled to the film
+    (NaN outside the log); ``position_m`` (n, 9, 2) the filtered landmarks.
+    """
+
+    frame: NDArray[np.int64]
+    time_s: NDArray[np.float64]
+    posture_rad: NDArray[np.float64]
+    com_m: NDArray[np.float64]
+    com_velocity_mps: NDArray[np.float64]
+    force_n: NDArray[np.float64]
+    position_m: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        _freeze(self)
+        n = self.frame.shape[0]
+        for name, shape in (("time_s", (n,)), ("posture_rad", (n, 4)), ("com_m", (n, 2)),
+                            ("com_velocity_mps", (n, 2)), ("force_n", (n,)),
+                            ("position_m", (n, len(LANDMARKS), 2))):
+            _check_shape(self, name, shape)
+
+
+@dataclass(frozen=True)
+class ForceFitReport:
+    """F(θ3, θ4) as fitted, with the diagnostics a biomechanist checks."""
+
+    coefficients: ForceCoefficients
+    method: str
+    rms_n: float
+    loo_rms_n: float
+    condition_number: float
+    warnings: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """What fit found: the filmed kinematics, events, parameters and the problem.
+
+    Times are on the film's clock (OUTPUTS.md). ``sources`` says where each
+    value came from (``{"takeoff_duration_s": "force plate", ...}``).
+    """
+
+    kinematics: Kinematics
+    takeoff_start_s: float
+    takeoff_end_s: float
+    film_offset_s: float
+    filter_cutoff_hz: float
+    segments: SegmentParameters
+    inertia_table: str
+    force_fit: ForceFitReport
+    problem: TakeoffProblem
+    sources: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def takeoff_duration_s(self) -> float:
+        return self.takeoff_end_s - self.takeoff_start_s

@@ -1,0 +1,497 @@
+"""Settings shared by ``session.toml`` and ``problem.toml``, and a strict TOML table reader.
+
+The sections ``[athlete]``, ``[hill]``, ``[aerodynamics]`` and ``[optimize]`` mean
+the same in both files (shared/spec/SESSION_FORMAT.md), so they are parsed here,
+once. :class:`TableReader` checks each key's type, sign and range, supplies
+documented defaults, and refuses unknown keys (a misspelt key must not be
+silently ignored). Every error is a :class:`~skijump.errors.ConfigError` naming
+the file and the dotted key.
+
+Degrees appear only in the files; the records hold radians.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump.core.body import POSTURE_KEYS
+from skijump.errors import ConfigError
+
+__all__ = [
+    "MISSING",
+    "TableReader",
+    "Sex",
+    "SolverMethod",
+    "StageBox",
+    "MomentumModel",
+    "ForceFitMethod",
+    "InertiaSource",
+    "Athlete",
+    "Hill",
+    "Aerodynamics",
+    "OptimizeSettings",
+    "FRONTAL_AREA_KEYS",
+    "INERTIA_KEYS",
+    "parse_athlete",
+    "parse_hill",
+    "parse_aerodynamics",
+    "parse_optimize",
+    "check_stage_count",
+]
+
+#: Keys of ``aerodynamics.frontal_area_m2``: S2..S5 of Eq. (3.5).
+FRONTAL_AREA_KEYS: tuple[str, ...] = ("shank", "thigh", "trunk", "head")
+#: Keys of an explicit ``optimize.inertia``: I2..I7 in kg·m², both sides together.
+INERTIA_KEYS: tuple[str, ...] = ("shank", "thigh", "trunk", "head", "upper_arm", "forearm")
+
+
+class _Missing:
+    def __repr__(self) -> str:
+        return "MISSING"
+
+
+#: Marks a required key (no default).
+MISSING: Any = _Missing()
+
+E = TypeVar("E", bound=StrEnum)
+
+
+def _type_name(value: object) -> str:
+    if isinstance(value, bool):
+        return f"boolean {str(value).lower()}"
+    if isinstance(value, int | float):
+        return f"number {value!r}"
+    if isinstance(value, str):
+        return f"string {value!r}"
+    if isinstance(value, Mapping):
+        return "a table"
+    if isinstance(value, list):
+        return f"a list of {len(value)}"
+    return type(value).__name__
+
+
+class TableReader:
+    """Read one TOML table strictly: typed getters, then :meth:`finish` refuses leftovers.
+
+    Parameters
+    ----------
+    table
+        The parsed table (a dict from :mod:`tomllib`).
+    file
+        The file it came from, for messages.
+    prefix
+        The dotted path of this table in the file (``"optimize"``), for messages.
+    """
+
+    def __init__(self, table: Mapping[str, Any], *, file: str | Path, prefix: str = "") -> None:
+        if not isinstance(table, Mapping):
+            raise ConfigError(f"expected a table, found {_type_name(table)}", file=file,
+                              location=prefix or None)
+        self._table = dict(table)
+        self._seen: set[str] = set()
+        self.file = str(file)
+        self.prefix = prefix
+
+    def key(self, name: str) -> str:
+        """The dotted path of ``name`` in the file."""
+        return f"{self.prefix}.{name}" if self.prefix else name
+
+    def error(self, name: str, message: str) -> ConfigError:
+        """A :class:`ConfigError` for key ``name`` of this table."""
+        return ConfigError(message, file=self.file, location=self.key(name))
+
+    def has(self, name: str) -> bool:
+        return name in self._table
+
+    def raw(self, name: str, default: Any = MISSING) -> Any:
+        """The value as parsed, or ``default``; a required key that is absent is an error."""
+        self._seen.add(name)
+        if name in self._table:
+            return self._table[name]
+        if default is MISSING:
+            raise self.error(name, "required key is missing")
+        return default
+
+    def number(
+        self,
+        name: str,
+        default: Any = MISSING,
+        *,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        positive: bool = False,
+    ) -> float:
+        """A finite number (int or float, not bool), optionally > 0 or within bounds."""
+        value = self.raw(name, default)
+        return self.check_number(name, value, minimum=minimum, maximum=maximum, positive=positive)
+
+    def check_number(
+        self, name: str, value: Any, *, minimum: float | None = None,
+        maximum: float | None = None, positive: bool = False,
+    ) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.error(name, f"expected a number, found {_type_name(value)}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.error(name, f"expected a finite number, found {value!r}")
+        if positive and value <= 0:
+            raise self.error(name, f"expected a number > 0, found {value:g}")
+        if minimum is not None and value < minimum:
+            raise self.error(name, f"expected a number >= {minimum:g}, found {value:g}")
+        if maximum is not None and value > maximum:
+            raise self.error(name, f"expected a number <= {maximum:g}, found {value:g}")
+        return value
+
+    def integer(self, name: str, default: Any = MISSING, *, minimum: int | None = None) -> int:
+        """An integer (not bool), optionally >= ``minimum``."""
+        value = self.raw(name, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(name, f"expected an integer, found {_type_name(value)}")
+        if minimum is not None and value < minimum:
+            raise self.error(name, f"expected an integer >= {minimum}, found {value}")
+        return int(value)
+
+    def string(self, name: str, default: Any = MISSING) -> str:
+        value = self.raw(name, default)
+        if not isinstance(value, str):
+            raise self.error(name, f"expected a string, found {_type_name(value)}")
+        return value
+
+    def choice(self, name: str, enum: type[E], default: Any = MISSING) -> E:
+        """One of an enum's values, given as its string."""
+        value = self.raw(name, default)
+        if isinstance(value, enum):
+            return value
+        allowed = ", ".join(repr(m.value) for m in enum)
+        if not isinstance(value, str) or value not in {m.value for m in enum}:
+            raise self.error(name, f"expected one of {allowed}, found {_type_name(value)}")
+        return enum(value)
+
+    def numbers(self, name: str, default: Any = MISSING, *, length: int | None = None,
+                positive: bool = False, minimum: float | None = None) -> tuple[float, ...]:
+        """A list of numbers, optionally of a fixed length."""
+        value = self.raw(name, default)
+        if not isinstance(value, list):
+            raise self.error(name, f"expected a list of numbers, found {_type_name(value)}")
+        if length is not None and len(value) != length:
+            raise self.error(name, f"expected a list of {length} numbers, found {len(value)}")
+        if not value:
+            raise self.error(name, "expected a non-empty list of numbers, found an empty list")
+        return tuple(
+            self.check_number(f"{name}[{i}]", v, positive=positive, minimum=minimum)
+            for i, v in enumerate(value)
+        )
+
+    def table(self, name: str, *, required: bool = True) -> TableReader | None:
+        """A sub-table as its own reader (``None`` when optional and absent)."""
+        value = self.raw(name, MISSING if required else None)
+        if value is None:
+            return None
+        if not isinstance(value, Mapping):
+            raise self.error(name, f"expected a table, found {_type_name(value)}")
+        return TableReader(value, file=self.file, prefix=self.key(name))
+
+    def keyed_numbers(self, name: str, keys: Iterable[str], *, positive: bool = False,
+                      minimum: float | None = None, maximum: float | None = None,
+                      default: Any = MISSING) -> NDArray[np.float64] | Any:
+        """An inline table with exactly ``keys``, each a number, as an array in ``keys`` order."""
+        if not self.has(name) and default is not MISSING:
+            self.raw(name, default)
+            return default
+        sub = self.table(name)
+        assert sub is not None  # required=True never returns None
+        values = np.array([sub.number(k, positive=positive, minimum=minimum, maximum=maximum)
+                           for k in keys])
+        sub.finish()
+        return values
+
+    def finish(self) -> None:
+        """Refuse any key that no getter asked for."""
+        unknown = sorted(set(self._table) - self._seen)
+        if unknown:
+            raise self.error(unknown[0], f"unknown key (expected one of: "
+                                         f"{', '.join(sorted(self._seen)) or 'none'})")
+
+
+class Sex(StrEnum):
+    """Selects the regression table for segment parameters."""
+
+    MALE = "male"
+    FEMALE = "female"
+
+
+class SolverMethod(StrEnum):
+    """How each NP(j) is solved (``optimize.method``)."""
+
+    CERTIFIED = "certified"  # proved global optimum to a stated tolerance
+    GRID = "grid"  # the paper's direct grid search
+
+
+class StageBox(StrEnum):
+    """Reading of the stage box R(j) (MODEL.md, "The motion law and the stage boxes")."""
+
+    ENVELOPE = "envelope"  # θ^(j−1) ≤ θ ≤ θ(t_j), ends ordered by min/max
+    LITERAL = "literal"  # θ(t_(j−1)) ≤ θ ≤ θ(t_j), as printed
+
+
+class MomentumModel(StrEnum):
+    """Angular momentum constraint of each stage (MODEL.md, "Angular momentum")."""
+
+    PAPER = "paper"  # Eq. (3.11) with I5
+    EXACT = "exact"  # h(θ*)·Δθ = 0, the full angular momentum about the centre of mass
+
+
+class ForceFitMethod(StrEnum):
+    """How F(θ3, θ4) of Eq. (3.6) is fitted to the force plate."""
+
+    SIX_POINT = "six-point"  # the paper's interpolation through six instants
+    LEAST_SQUARES = "least-squares"  # over all synced samples
+
+
+class InertiaSource(StrEnum):
+    """Where the segment inertias come from (``optimize.inertia``)."""
+
+    REGRESSION = "regression"  # Zatsiorsky–Seluyanov multiple regression
+    DE_LEVA = "de-leva"  # de Leva (1996) proportions
+    EXPLICIT = "explicit"  # given in the file, kg·m²
+
+
+@dataclass(frozen=True)
+class Athlete:
+    """The jumper (``[athlete]``)."""
+
+    name: str
+    stature_m: float
+    body_mass_kg: float
+    ski_mass_kg: float
+    sex: Sex = Sex.MALE
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Body + skis: the paper's m [kg]."""
+        return self.body_mass_kg + self.ski_mass_kg
+
+
+@dataclass(frozen=True)
+class Hill:
+    """The hill (``[hill]``)."""
+
+    name: str = ""
+    table_inclination_rad: float = 0.0  # slope of the table below horizontal
+
+
+@dataclass(frozen=True)
+class Aerodynamics:
+    """Frontal areas S2..S5 and the lift/drag ratio K (``[aerodynamics]``).
+
+    Exactly one of ``lift_drag_ratio`` (per stage) and ``lift_drag_table`` (a
+    file name in the session folder) is set.
+    """
+
+    frontal_area_m2: NDArray[np.float64]  # (4,) S2..S5 [m^2]
+    lift_drag_ratio: tuple[float, ...] | None = None
+    lift_drag_table: str | None = None
+
+
+@dataclass(frozen=True)
+class OptimizeSettings:
+    """Everything ``[optimize]`` sets; ``None`` where the file says ``"auto"``."""
+
+    method: SolverMethod = SolverMethod.CERTIFIED
+    grid_step_deg: float = 0.5
+    stages: int = 9
+    takeoff_duration_s: float | None = None
+    initial_velocity_mps: tuple[float, float] | None = None
+    initial_posture_rad: NDArray[np.float64] | None = None
+    final_posture_rad: NDArray[np.float64] = None  # type: ignore[assignment]  # set by default below
+    friction_coefficient: float = 0.0
+    angular_momentum: MomentumModel = MomentumModel.PAPER
+    stage_box: StageBox = StageBox.ENVELOPE
+    force_fit: ForceFitMethod = ForceFitMethod.SIX_POINT
+    gravity_mps2: float = 9.8
+    air_density_kgpm3: float = 1.225
+    inertia: InertiaSource = InertiaSource.REGRESSION
+    inertia_kgm2: NDArray[np.float64] | None = None  # (6,) I2..I7 when inertia is explicit
+
+    def __post_init__(self) -> None:
+        if self.final_posture_rad is None:
+            object.__setattr__(self, "final_posture_rad", np.radians(DEFAULT_FINAL_POSTURE_DEG))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved settings as TOML-ready values (degrees, strings), for results."""
+
+        def posture(p: NDArray[np.float64] | None) -> Any:
+            if p is None:
+                return "auto"
+            return {k: float(v) for k, v in zip(POSTURE_KEYS, np.degrees(p), strict=True)}
+
+        return {
+            "method": self.method.value,
+            "grid_step_deg": self.grid_step_deg,
+            "stages": self.stages,
+            "takeoff_duration_s": "auto" if self.takeoff_duration_s is None
+            else self.takeoff_duration_s,
+            "initial_velocity_mps": "auto" if self.initial_velocity_mps is None
+            else list(self.initial_velocity_mps),
+            "initial_posture_deg": posture(self.initial_posture_rad),
+            "final_posture_deg": posture(self.final_posture_rad),
+            "friction_coefficient": self.friction_coefficient,
+            "angular_momentum": self.angular_momentum.value,
+            "stage_box": self.stage_box.value,
+            "force_fit": self.force_fit.value,
+            "gravity_mps2": self.gravity_mps2,
+            "air_density_kgpm3": self.air_density_kgpm3,
+            "inertia": self.inertia.value if self.inertia_kgm2 is None
+            else {k: float(v) for k, v in zip(INERTIA_KEYS, self.inertia_kgm2, strict=True)},
+        }
+
+
+#: ``optimize.final_posture_deg`` when the file leaves it out (SESSION_FORMAT.md).
+DEFAULT_FINAL_POSTURE_DEG = np.array([90.0, 179.0, 146.0, 169.0])
+
+
+def parse_athlete(reader: TableReader) -> Athlete:
+    """``[athlete]``: stature and masses in SI, sex selecting the regression table."""
+    athlete = Athlete(
+        name=reader.string("name", ""),
+        stature_m=reader.number("stature_m", minimum=0.5, maximum=2.5),
+        body_mass_kg=reader.number("body_mass_kg", minimum=20.0, maximum=200.0),
+        ski_mass_kg=reader.number("ski_mass_kg", minimum=0.0, maximum=50.0),
+        sex=reader.choice("sex", Sex, Sex.MALE),
+    )
+    reader.finish()
+    return athlete
+
+
+def parse_hill(reader: TableReader | None) -> Hill:
+    """``[hill]``: the table's inclination below horizontal, in degrees in the file."""
+    if reader is None:
+        return Hill()
+    hill = Hill(
+        name=reader.string("name", ""),
+        table_inclination_rad=math.radians(
+            reader.number("table_inclination_deg", 0.0, minimum=-30.0, maximum=45.0)
+        ),
+    )
+    reader.finish()
+    return hill
+
+
+def parse_aerodynamics(reader: TableReader, *, allow_table: bool = True) -> Aerodynamics:
+    """``[aerodynamics]``: S2..S5 in m², K per stage or a wind-tunnel table file."""
+    areas = reader.keyed_numbers("frontal_area_m2", FRONTAL_AREA_KEYS, minimum=0.0)
+    has_list, has_table = reader.has("lift_drag_ratio"), reader.has("lift_drag_table")
+    if has_list and has_table:
+        raise reader.error("lift_drag_table", "give either lift_drag_ratio or "
+                                              "lift_drag_table, not both")
+    if has_table and not allow_table:
+        raise reader.error("lift_drag_table", "not allowed here: expected lift_drag_ratio, "
+                                              "a list with one K per stage")
+    if not (has_list or has_table):
+        raise reader.error("lift_drag_ratio", "required key is missing (a list with one K "
+                                              "per stage" + (", or lift_drag_table" if
+                                                             allow_table else "") + ")")
+    aero = Aerodynamics(
+        frontal_area_m2=areas,
+        lift_drag_ratio=reader.numbers("lift_drag_ratio", minimum=0.0) if has_list else None,
+        lift_drag_table=reader.string("lift_drag_table") if has_table else None,
+    )
+    reader.finish()
+    return aero
+
+
+def _auto(reader: TableReader, name: str, resolved: bool) -> bool:
+    """True when the key is absent or ``"auto"`` (allowed only where ``resolved`` is False)."""
+    value = reader.raw(name, "auto")
+    if value == "auto":
+        if resolved:
+            raise reader.error(name, "expected an explicit value here, found 'auto' "
+                                     "(or the key is missing)")
+        return True
+    return False
+
+
+def _posture(reader: TableReader, name: str) -> NDArray[np.float64]:
+    deg = reader.keyed_numbers(name, POSTURE_KEYS, minimum=0.0, maximum=360.0)
+    return np.radians(deg)
+
+
+def parse_optimize(reader: TableReader | None, *, resolved: bool = False,
+                   file: str | Path = "") -> OptimizeSettings:
+    """``[optimize]``: every key optional with the documented default.
+
+    Parameters
+    ----------
+    reader
+        The ``[optimize]`` table, or ``None`` when the file has none.
+    resolved
+        True for ``problem.toml``: no ``"auto"`` and explicit inertias required.
+    file
+        The file, for messages when the table itself is absent.
+    """
+    if reader is None:
+        if resolved:
+            raise ConfigError("required table is missing", file=file, location="optimize")
+        return OptimizeSettings()
+    duration = None if _auto(reader, "takeoff_duration_s", resolved) else \
+        reader.number("takeoff_duration_s", positive=True, maximum=2.0)
+    velocity = None if _auto(reader, "initial_velocity_mps", resolved) else \
+        reader.numbers("initial_velocity_mps", length=2)
+    initial = None if _auto(reader, "initial_posture_deg", resolved) else \
+        _posture(reader, "initial_posture_deg")
+    final = _posture(reader, "final_posture_deg") if reader.has("final_posture_deg") else None
+
+    inertia_value = reader.raw("inertia", InertiaSource.REGRESSION.value)
+    inertia_kgm2 = None
+    if isinstance(inertia_value, Mapping):
+        inertia, inertia_kgm2 = InertiaSource.EXPLICIT, reader.keyed_numbers(
+            "inertia", INERTIA_KEYS, positive=True)
+    else:
+        inertia = reader.choice("inertia", InertiaSource)
+        if inertia is InertiaSource.EXPLICIT:
+            raise reader.error("inertia", "expected a table {shank = ..., thigh = ..., "
+                                          "trunk = ..., head = ..., upper_arm = ..., "
+                                          "forearm = ...} in kg*m^2 for explicit inertias")
+        if resolved:
+            raise reader.error("inertia", f"expected explicit inertias {{{', '.join(INERTIA_KEYS)}}} "
+                                          f"in kg*m^2, found {inertia.value!r}")
+    settings = OptimizeSettings(
+        method=reader.choice("method", SolverMethod, SolverMethod.CERTIFIED),
+        grid_step_deg=reader.number("grid_step_deg", 0.5, positive=True, maximum=10.0),
+        stages=reader.integer("stages", 9, minimum=1),
+        takeoff_duration_s=duration,
+        initial_velocity_mps=None if velocity is None else (velocity[0], velocity[1]),
+        initial_posture_rad=initial,
+        final_posture_rad=final,  # type: ignore[arg-type]  # None → default
+        friction_coefficient=reader.number("friction_coefficient", 0.0, minimum=0.0,
+                                           maximum=1.0),
+        angular_momentum=reader.choice("angular_momentum", MomentumModel, MomentumModel.PAPER),
+        stage_box=reader.choice("stage_box", StageBox, StageBox.ENVELOPE),
+        force_fit=reader.choice("force_fit", ForceFitMethod, ForceFitMethod.SIX_POINT),
+        gravity_mps2=reader.number("gravity_mps2", 9.8, positive=True, maximum=20.0),
+        air_density_kgpm3=reader.number("air_density_kgpm3", 1.225, positive=True,
+                                        maximum=3.0),
+        inertia=inertia,
+        inertia_kgm2=inertia_kgm2,
+    )
+    reader.finish()
+    return settings
+
+
+def check_stage_count(aero: Aerodynamics, settings: OptimizeSettings, *,
+                      file: str | Path) -> None:
+    """A K list must have one value per stage."""
+    if aero.lift_drag_ratio is not None and len(aero.lift_drag_ratio) != settings.stages:
+        raise ConfigError(
+            f"expected {settings.stages} values (optimize.stages), found "
+            f"{len(aero.lift_drag_ratio)}",
+            file=file, location="aerodynamics.lift_drag_ratio",
+        )
