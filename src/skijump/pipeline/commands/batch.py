@@ -1,16 +1,93 @@
-"""``skijump batch``: not built yet (see the open issues)."""
+"""``skijump batch ROOT --out DIR``: every session under a folder, for a lab's scheduled run."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
-HELP = "(not built yet)"
-DESCRIPTION = HELP
+HELP = "run every session under a folder (incremental, parallel, or on a Dask cluster)"
+DESCRIPTION = """\
+Run every session under ROOT (every folder holding a session.toml) into
+DIR/<session_id>/, exactly as 'skijump run' would, and write DIR/batch.csv:
+one row per session (session_id, status ok/failed/skipped, error, input_hash,
+final_speed_mps, takeoff_angle_deg, speed_gain_mps, seconds), sorted by
+session id.
+
+- Incremental: a session whose files, settings and skijump version are
+  unchanged since its last successful result is skipped; --force redoes all.
+- Parallel: --workers processes on this machine (default: one per core), or
+  --scheduler to send the sessions to a running Dask distributed cluster
+  (the same code runs each session; ROOT and DIR must be at the same paths
+  on the cluster's workers, e.g. a shared disk).
+- A broken session gets a 'failed' row with its error; the others go on.
+- One batch at a time per DIR: a batch started while another is still
+  writing to DIR exits at once with a message. A batch that was killed
+  does not block the next, and the next finishes what it left without
+  redoing the sessions it finished.
+
+exit status: 0 every session ok or skipped, 1 some sessions failed (or DIR
+is busy, or the cluster cannot be reached), 2 usage error."""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, found {text!r}"
+                                         ) from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, found {value}")
+    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    pass
+    parser.add_argument("root", type=Path, metavar="ROOT",
+                        help="folder searched for sessions (folders holding session.toml)")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR",
+                        help="output folder: DIR/<session_id>/ per session and DIR/batch.csv")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive_int, metavar="N",
+                       help="worker processes on this machine (default: the number of cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="a running Dask scheduler, e.g. tcp://headnode:8786, to run the "
+                            "sessions on its cluster instead of on this machine")
+    parser.add_argument("--force", action="store_true",
+                        help="redo sessions whose results are up to date")
 
 
 def execute(args: argparse.Namespace) -> int:
-    raise NotImplementedError("skijump batch is not built yet")
+    from tqdm import tqdm
+
+    from skijump.pipeline.batch import BatchError, run_batch
+    from skijump.pipeline.lock import BatchLocked
+    from skijump.pipeline.session import Status
+
+    if not args.root.is_dir():
+        print(f"skijump batch: error: {args.root}: not a folder", file=sys.stderr)
+        return 1
+    bar = tqdm(unit="session", disable=not sys.stderr.isatty(), file=sys.stderr,
+               dynamic_ncols=True)
+
+    def started(total: int) -> None:
+        bar.reset(total=total)
+
+    def arrived(outcome) -> None:
+        bar.update(1)
+        if outcome.status is Status.FAILED:
+            # One line per failure, also without a terminal: it is what a lab's log shows.
+            tqdm.write(f"failed: {outcome.session_id}: {outcome.error}", file=sys.stderr)
+
+    try:
+        with bar:
+            report = run_batch(args.root, args.out, workers=args.workers,
+                               scheduler=args.scheduler, force=args.force,
+                               on_start=started, on_outcome=arrived)
+    except (BatchLocked, BatchError) as error:
+        print(f"skijump batch: error: {error}", file=sys.stderr)
+        return 1
+    counts = ", ".join(f"{report.count(s)} {s.value}" for s in Status)
+    resumed = f" ({report.resumed} carried over from an interrupted run)" if report.resumed \
+        else ""
+    print(f"{len(report.outcomes)} sessions: {counts}{resumed}; table: {report.batch_csv}")
+    return 1 if report.failed else 0

@@ -1,16 +1,79 @@
-"""``skijump run``: not built yet (see the open issues)."""
+"""``skijump run SESSION``: one session end to end, and its headline."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import sys
+from pathlib import Path
 
-HELP = "(not built yet)"
-DESCRIPTION = HELP
+from skijump.pipeline.run_results import SessionSummary
+
+HELP = "run one session end to end: read, fit, optimise, file the replay"
+DESCRIPTION = """\
+Run one jump session end to end: read the session folder (session.toml, the
+digitised film points, the force-plate log), fit the filmed take-off, solve the
+staged optimum NP(1..n) of Guan, Li & Yu (1991), and file a Rerun recording of
+filmed against optimal posture.
+
+Everything goes to OUT/<session_id>/ (docs/outputs.md): stages.csv,
+kinematics.csv, fit.json, summary.json, config.toml (the configuration with
+every default and "auto" made explicit), recording.rrd and posture.png. Files
+are written whole or not at all; the session folder is never written.
+
+At the end the headline is printed: optimal against filmed speed and take-off
+angle, the largest posture differences, and how to open the replay.
+
+exit status: 0 done, 1 the session was refused (the reason on one line),
+2 usage error."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    pass
+    parser.add_argument("session", type=Path, metavar="SESSION",
+                        help="the session folder (the one holding session.toml)")
+    parser.add_argument("--out", type=Path, default=Path("results"), metavar="DIR",
+                        help="output folder; results go to DIR/<session_id>/ "
+                             "(default: %(default)s)")
 
 
 def execute(args: argparse.Namespace) -> int:
-    raise NotImplementedError("skijump run is not built yet")
+    from tqdm import tqdm
+
+    from skijump.pipeline.session import STEPS, run_session
+
+    with tqdm(total=len(STEPS), desc=str(args.session), unit="step", leave=False,
+              disable=not sys.stderr.isatty(), file=sys.stderr) as bar:
+        def progress(step: str) -> None:
+            if bar.n < STEPS.index(step):
+                bar.update(STEPS.index(step) - bar.n)
+            bar.set_postfix_str(step)
+
+        outcome = run_session(args.session, args.out, force=True, progress=progress)
+    results_dir = outcome.results_dir or args.out / outcome.session_id
+    summary = SessionSummary.from_dict(
+        json.loads((results_dir / "summary.json").read_text(encoding="utf-8")))
+    print(headline(summary, results_dir))
+    return 0
+
+
+def _signed(value: float) -> str:
+    return f"{value:+.1f}" if math.isfinite(value) else "n/a"
+
+
+def headline(summary: SessionSummary, results_dir: Path) -> str:
+    """What a coach reads first: optimal against filmed, and where the replay is."""
+    differences = ", ".join(f"{joint} {_signed(d)}"
+                            for joint, d in summary.posture_differences_deg())
+    rows = [
+        f"{summary.session_id}: optimal take-off ({summary.method})",
+        f"  {'':28s}{'filmed':>9s}{'optimal':>9s}",
+        f"  {'speed at take-off [m/s]':28s}{summary.filmed_final_speed_mps:9.2f}"
+        f"{summary.final_speed_mps:9.2f}   ({_signed(summary.speed_gain_mps)} m/s)",
+        f"  {'take-off angle [deg]':28s}{summary.filmed_takeoff_angle_deg:9.2f}"
+        f"{summary.takeoff_angle_deg:9.2f}",
+        f"  posture at take-off, optimal - filmed [deg]: {differences}",
+        f"results: {results_dir}",
+        f"replay:  skijump replay {results_dir / 'recording.rrd'}",
+    ]
+    return "\n".join(rows)

@@ -1,0 +1,388 @@
+"""Every session under a folder, in parallel, resumable, one batch at a time.
+
+:func:`run_batch` finds the sessions (folders holding ``session.toml``), takes
+the output folder's lock, and hands each session to the same worker function,
+:func:`run_task` (which calls :func:`~skijump.pipeline.session.run_session`),
+either in worker processes on this machine or on a Dask distributed cluster.
+
+- Incremental: a session whose input hash matches its complete earlier
+  results is skipped (``force`` redoes it).
+- Isolated: a failing session becomes a ``failed`` row with its one-line error;
+  the others go on.
+- Resumable: every outcome is appended to a journal in OUT as it arrives. A
+  batch killed half way leaves the journal behind; the next batch carries the
+  journal's outcomes over (when their inputs are unchanged) instead of redoing
+  them, so it ends with the same ``batch.csv`` as a batch that was never
+  interrupted. The journal is removed once ``batch.csv`` is written.
+- ``batch.csv`` is written whole at the end, one row per session, sorted by
+  session id.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import logging
+import math
+import multiprocessing
+import os
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from skijump.core.atomic import write_text_atomic
+from skijump.errors import SessionError
+from skijump.pipeline.hashing import input_hash
+from skijump.pipeline.lock import batch_lock
+from skijump.pipeline.session import (
+    RUN_SETTINGS,
+    SESSION_FILE,
+    SessionOutcome,
+    Status,
+    current_summary,
+    peek_session_id,
+    remove_stale_partials,
+    run_session,
+)
+
+__all__ = [
+    "BATCH_COLUMNS",
+    "BATCH_CSV",
+    "JOURNAL_NAME",
+    "SessionTask",
+    "BatchReport",
+    "default_workers",
+    "find_sessions",
+    "run_task",
+    "run_batch",
+    "write_batch_csv",
+]
+
+logger = logging.getLogger(__name__)
+
+BATCH_CSV = "batch.csv"
+JOURNAL_NAME = ".skijump-batch.journal"
+#: OUTPUTS.md, ``batch.csv``.
+BATCH_COLUMNS: tuple[str, ...] = ("session_id", "status", "error", "input_hash",
+                                  "final_speed_mps", "takeoff_angle_deg", "speed_gain_mps",
+                                  "seconds")
+
+
+@dataclass(frozen=True)
+class SessionTask:
+    """One session to run: what a worker needs, and nothing it cannot unpickle."""
+
+    session_dir: Path
+    out_root: Path
+    force: bool = False
+    session_id: str = ""
+
+
+def _failed(task: SessionTask, error: str, started: float, digest: str = "") -> SessionOutcome:
+    return SessionOutcome(session_id=task.session_id or task.session_dir.name,
+                          session_dir=task.session_dir, status=Status.FAILED, error=error,
+                          input_hash=digest, seconds=time.perf_counter() - started)
+
+
+def _safe_hash(session_dir: Path) -> str:
+    try:
+        return input_hash(session_dir, settings=RUN_SETTINGS)
+    except OSError:
+        return ""
+
+
+def run_task(task: SessionTask) -> SessionOutcome:
+    """Run one session in a worker; never raises, so one session cannot stop the batch.
+
+    A refused session (:class:`~skijump.errors.SessionError`) gives a failed
+    outcome with its one-line message; any other exception is a bug, logged
+    with its traceback in the worker's log and reported as an internal error.
+    """
+    started = time.perf_counter()
+    try:
+        return run_session(task.session_dir, task.out_root, force=task.force)
+    except SessionError as error:
+        return _failed(task, str(error), started, _safe_hash(task.session_dir))
+    except Exception as error:  # isolate bugs too: the other sessions must go on
+        logger.exception("%s: internal error", task.session_dir)
+        return _failed(task, f"internal error, please report it: {type(error).__name__}: "
+                             f"{error}", started, _safe_hash(task.session_dir))
+
+
+Task = Callable[[SessionTask], SessionOutcome]
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def find_sessions(root: str | Path, *, exclude: Iterable[str | Path] = ()) -> list[Path]:
+    """Every folder under ``root`` (``root`` included) that holds a ``session.toml``.
+
+    A session folder is not searched further; hidden folders and the folders in
+    ``exclude`` (the output folder, when it lies under ``root``) are skipped.
+    Sorted, so the order never depends on the file system.
+    """
+    root = Path(root).resolve()
+    skip = {Path(p).resolve() for p in exclude}
+    found = []
+    for parent, dirs, files in os.walk(root):
+        here = Path(parent)
+        if SESSION_FILE in files:
+            found.append(here)
+            dirs.clear()
+            continue
+        dirs[:] = sorted(d for d in dirs if not d.startswith(".") and here / d not in skip)
+    return sorted(found)
+
+
+@dataclass(frozen=True)
+class BatchReport:
+    """What a batch did: one outcome per session, sorted by session id."""
+
+    outcomes: tuple[SessionOutcome, ...]
+    batch_csv: Path
+    resumed: int = 0  # outcomes carried over from an interrupted batch
+
+    def count(self, status: Status) -> int:
+        return sum(o.status is status for o in self.outcomes)
+
+    @property
+    def failed(self) -> tuple[SessionOutcome, ...]:
+        return tuple(o for o in self.outcomes if o.status is Status.FAILED)
+
+
+def _cell(value: Any) -> str:
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else ""
+    return str(value)
+
+
+def write_batch_csv(path: str | Path, outcomes: Sequence[SessionOutcome]) -> None:
+    """``batch.csv`` (OUTPUTS.md), atomically, rows in the order given."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(BATCH_COLUMNS)
+    for o in outcomes:
+        writer.writerow([o.session_id, o.status.value, o.error, o.input_hash,
+                         _cell(o.final_speed_mps), _cell(o.takeoff_angle_deg),
+                         _cell(o.speed_gain_mps), f"{o.seconds:.3f}"])
+    write_text_atomic(path, buffer.getvalue())
+
+
+# --- the journal of an unfinished batch ---------------------------------------------------
+
+def _outcome_to_json(outcome: SessionOutcome) -> str:
+    data = {f.name: getattr(outcome, f.name) for f in fields(outcome)}
+    data["session_dir"] = str(outcome.session_dir)
+    data["results_dir"] = None if outcome.results_dir is None else str(outcome.results_dir)
+    data["status"] = outcome.status.value
+    for key in ("final_speed_mps", "takeoff_angle_deg", "speed_gain_mps"):
+        data[key] = data[key] if math.isfinite(data[key]) else None
+    return json.dumps(data, allow_nan=False)
+
+
+def _outcome_from_json(line: str) -> SessionOutcome:
+    data = json.loads(line)
+    for key in ("final_speed_mps", "takeoff_angle_deg", "speed_gain_mps"):
+        data[key] = math.nan if data[key] is None else float(data[key])
+    data["session_dir"] = Path(data["session_dir"])
+    data["results_dir"] = None if data["results_dir"] is None else Path(data["results_dir"])
+    data["status"] = Status(data["status"])
+    return SessionOutcome(**data)
+
+
+def _read_journal(path: Path) -> dict[Path, SessionOutcome]:
+    """Outcomes recorded by an interrupted batch, by session folder.
+
+    The last line may be cut short by the kill; unreadable lines are ignored.
+    """
+    recorded: dict[Path, SessionOutcome] = {}
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except FileNotFoundError:
+        return recorded
+    for line in lines:
+        with contextlib.suppress(ValueError, KeyError, TypeError):
+            outcome = _outcome_from_json(line)
+            recorded[outcome.session_dir] = outcome
+    return recorded
+
+
+def _still_valid(outcome: SessionOutcome, task: SessionTask) -> bool:
+    """Whether an outcome from the journal still describes the session as it is now."""
+    digest = _safe_hash(task.session_dir)
+    if not digest or outcome.input_hash != digest or outcome.session_id != task.session_id:
+        return False
+    if outcome.status is Status.FAILED:
+        return True
+    return current_summary(task.out_root / outcome.session_id, digest) is not None
+
+
+# --- where the sessions run ---------------------------------------------------------------
+
+def _run_local(tasks: Sequence[SessionTask], task: Task, workers: int
+               ) -> Iterator[SessionOutcome]:
+    """Worker processes on this machine, ``workers`` at a time.
+
+    Workers start from a fork server, not by forking this process, so they do
+    not inherit the batch lock's descriptor (a killed batch must release it).
+    """
+    context = multiprocessing.get_context("forkserver")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(task, t): t for t in tasks}
+        try:
+            for future in as_completed(futures):
+                yield _result(future, futures[future])
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def _run_dask(tasks: Sequence[SessionTask], task: Task, scheduler: str
+              ) -> Iterator[SessionOutcome]:
+    """A running Dask distributed cluster at ``scheduler``; OUT must be on a shared disk."""
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    try:
+        client = Client(scheduler, timeout="20s")
+    except (OSError, TimeoutError) as error:
+        raise BatchError(f"could not connect to the Dask scheduler at {scheduler}: {error}"
+                         ) from None
+    with client:
+        futures = client.map(task, tasks, pure=False)
+        by_key = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+        for future in dask_completed(futures):
+            yield _result(future, by_key[future.key])
+            future.release()  # a finished session's outcome is no longer needed on the cluster
+
+
+def _result(future: Any, task: SessionTask) -> SessionOutcome:
+    try:
+        return future.result()
+    except Exception as error:  # the worker itself died (memory, signal): isolate it too
+        logger.error("%s: worker lost: %s", task.session_dir, error)
+        return SessionOutcome(session_id=task.session_id, session_dir=task.session_dir,
+                              status=Status.FAILED,
+                              error=f"the worker running it died: {type(error).__name__}: "
+                                    f"{error}")
+
+
+class BatchError(Exception):
+    """A batch that cannot start (no cluster at the address given)."""
+
+
+def _duplicates(tasks: Sequence[SessionTask]) -> dict[Path, str]:
+    """Sessions whose id another session already has: their results would overwrite."""
+    first: dict[str, Path] = {}
+    errors = {}
+    for t in tasks:
+        if t.session_id in first:
+            errors[t.session_dir] = (f"{t.session_dir / SESSION_FILE}: session_id: "
+                                     f"{t.session_id!r} is also the id of "
+                                     f"{first[t.session_id]}; ids must be unique in a batch")
+        else:
+            first[t.session_id] = t.session_dir
+    return errors
+
+
+def run_batch(
+    root: str | Path,
+    out_root: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    force: bool = False,
+    task: Task = run_task,
+    on_start: Callable[[int], None] | None = None,
+    on_outcome: Callable[[SessionOutcome], None] | None = None,
+) -> BatchReport:
+    """Run every session under ``root`` into ``out_root`` and write ``batch.csv``.
+
+    Parameters
+    ----------
+    root
+        Searched for session folders (:func:`find_sessions`).
+    out_root
+        OUT: one folder per session, ``batch.csv``, the lock and the journal.
+    workers
+        Local worker processes (default: :func:`default_workers`).
+    scheduler
+        Address of a running Dask scheduler (``tcp://host:8786``): run there
+        instead of locally. OUT and the sessions must be at the same paths on
+        the workers.
+    force
+        Redo sessions whose results are current (outcomes carried over from an
+        interrupted batch are still not redone).
+    task
+        The per-session function, :func:`run_task` unless testing the machinery.
+    on_start, on_outcome
+        Called with the number of sessions, then with each outcome as it arrives.
+
+    Raises
+    ------
+    BatchLocked
+        Another batch is writing into ``out_root``.
+    BatchError
+        The Dask scheduler cannot be reached.
+    """
+    root, out_root = Path(root).resolve(), Path(out_root).resolve()
+    with batch_lock(out_root):
+        remove_stale_partials(out_root)
+        for stale in out_root.glob(f".{BATCH_CSV}.*.tmp"):
+            stale.unlink(missing_ok=True)
+        tasks = [SessionTask(d, out_root, force, peek_session_id(d))
+                 for d in find_sessions(root, exclude=[out_root])]
+        journal_path = out_root / JOURNAL_NAME
+        recorded = _read_journal(journal_path)
+        duplicates = _duplicates(tasks)
+
+        outcomes: list[SessionOutcome] = []
+        pending: list[SessionTask] = []
+        resumed = 0
+        for t in tasks:
+            if t.session_dir in duplicates:
+                outcomes.append(SessionOutcome(t.session_id, t.session_dir, Status.FAILED,
+                                               error=duplicates[t.session_dir],
+                                               input_hash=_safe_hash(t.session_dir)))
+            elif t.session_dir in recorded and _still_valid(recorded[t.session_dir], t):
+                outcomes.append(recorded[t.session_dir])
+                resumed += 1
+            else:
+                pending.append(t)
+        if resumed:
+            logger.info("resuming an interrupted batch: %d sessions already done", resumed)
+        if on_start is not None:
+            on_start(len(tasks))
+        if on_outcome is not None:
+            for outcome in outcomes:
+                on_outcome(outcome)
+
+        runner = (_run_local(pending, task, workers or default_workers()) if scheduler is None
+                  else _run_dask(pending, task, scheduler))
+        # The carried-over outcomes replace the old journal in one rename, then each new
+        # outcome is appended: at no moment is a finished session missing from it.
+        write_text_atomic(journal_path, "".join(_outcome_to_json(o) + "\n" for o in outcomes))
+        with journal_path.open("a", encoding="utf-8") as journal:
+            for outcome in runner if pending else ():
+                journal.write(_outcome_to_json(outcome) + "\n")
+                journal.flush()  # a kill -9 loses at most the outcome being written
+                outcomes.append(outcome)
+                if on_outcome is not None:
+                    on_outcome(outcome)
+
+        outcomes.sort(key=lambda o: (o.session_id, str(o.session_dir)))
+        batch_csv = out_root / BATCH_CSV
+        write_batch_csv(batch_csv, outcomes)
+        journal_path.unlink()
+    return BatchReport(tuple(outcomes), batch_csv, resumed)

@@ -1,0 +1,69 @@
+"""One batch at a time per output folder, and a lock that a killed run cannot leave stuck.
+
+The lock is an advisory ``flock`` on ``OUT/.skijump-batch.lock``: the kernel
+drops it when the holding process ends for any reason, ``kill -9`` included,
+so a lock file left on disk by a killed run never blocks the next one. The
+file also records who holds it (pid, host, start time) for the message a
+refused run prints.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as dt
+import fcntl
+import json
+import os
+import socket
+from collections.abc import Iterator
+from pathlib import Path
+
+__all__ = ["LOCK_NAME", "BatchLocked", "batch_lock"]
+
+LOCK_NAME = ".skijump-batch.lock"
+
+
+class BatchLocked(Exception):
+    """Another batch holds the output folder's lock."""
+
+    def __init__(self, out_root: Path, holder: str) -> None:
+        self.out_root = out_root
+        self.holder = holder
+        super().__init__(f"{out_root}: another skijump batch is writing here ({holder}); "
+                         f"this run does nothing and exits")
+
+
+def _describe_holder(lock_file: Path) -> str:
+    try:
+        info = json.loads(lock_file.read_text(encoding="utf-8"))
+        return f"pid {info['pid']} on {info['host']}, started {info['started']}"
+    except (OSError, ValueError, KeyError, TypeError):
+        return "holder unknown"
+
+
+@contextlib.contextmanager
+def batch_lock(out_root: str | Path) -> Iterator[Path]:
+    """Hold the batch lock of ``out_root`` for the duration of the ``with`` block.
+
+    Raises
+    ------
+    BatchLocked
+        At once, without waiting, when a live process holds the lock.
+    """
+    out_root = Path(out_root)
+    out_root.mkdir(parents=True, exist_ok=True)
+    lock_file = out_root / LOCK_NAME
+    fd = os.open(lock_file, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise BatchLocked(out_root, _describe_holder(lock_file)) from None
+        holder = {"pid": os.getpid(), "host": socket.gethostname(),
+                  "started": dt.datetime.now(dt.UTC).isoformat(timespec="seconds")}
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(holder).encode(), 0)
+        yield lock_file
+        os.ftruncate(fd, 0)  # a lock file nobody holds says nothing stale
+    finally:
+        os.close(fd)  # closing the descriptor releases the flock

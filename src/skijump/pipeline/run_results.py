@@ -1,0 +1,371 @@
+"""Writers for what ``skijump run`` adds to the optimisation's files (OUTPUTS.md).
+
+``stages.csv`` is written by :mod:`skijump.pipeline.results` (shared with
+``skijump optimize``); this module writes the rest of a session's results:
+``kinematics.csv``, ``fit.json``, the full ``summary.json`` (optimal against
+filmed) and ``config.toml``, the session's configuration with every default
+and every ``"auto"`` made explicit. Degrees appear here, at the file edge.
+
+Numbers are written in full precision (``repr`` of a float), missing values as
+an empty CSV cell or JSON ``null``.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as dt
+import io
+import json
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump import __version__
+from skijump.core.atomic import write_text_atomic
+from skijump.core.body import POSTURE_KEYS, SEGMENTS, posture_to_degrees_dict
+from skijump.core.records import FitResult, Kinematics, Session, StagedSolution
+from skijump.core.settings import FRONTAL_AREA_KEYS, INERTIA_KEYS
+
+__all__ = [
+    "RESULTS_FORMAT",
+    "SessionSummary",
+    "summarise",
+    "filmed_at",
+    "write_kinematics_csv",
+    "write_fit_json",
+    "write_summary_json",
+    "resolved_config",
+    "write_config_toml",
+    "to_toml",
+]
+
+#: OUTPUTS.md "results format 1".
+RESULTS_FORMAT = 1
+
+KINEMATICS_COLUMNS: tuple[str, ...] = (
+    "frame", "time_s", *(f"{k}_deg" for k in POSTURE_KEYS), "com_x_m", "com_y_m",
+    "com_v1_mps", "com_v2_mps", "force_n",
+)
+
+
+def _number(value: float) -> float | None:
+    """A float for JSON: ``None`` for NaN or infinity (JSON has neither)."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _cell(value: float) -> str:
+    value = float(value)
+    return repr(value) if math.isfinite(value) else ""
+
+
+def _json_text(data: Mapping[str, Any]) -> str:
+    return json.dumps(data, indent=2, allow_nan=False, ensure_ascii=False) + "\n"
+
+
+@dataclass(frozen=True)
+class SessionSummary:
+    """The headline of a session: the optimal take-off against the filmed one.
+
+    Speeds in m/s, angles in degrees (this record exists to be written and shown).
+    The take-off angle is atan2(v2, v1) of the centre of mass at the end of
+    take-off, in the table frame.
+    """
+
+    session_id: str
+    final_speed_mps: float
+    takeoff_angle_deg: float
+    final_posture_deg: dict[str, float]
+    filmed_final_speed_mps: float
+    filmed_takeoff_angle_deg: float
+    filmed_final_posture_deg: dict[str, float]
+    input_hash: str
+    method: str
+    software_version: str = __version__
+    results_format: int = RESULTS_FORMAT
+
+    @property
+    def speed_gain_mps(self) -> float:
+        """Optimal minus filmed speed at the end of take-off [m/s]."""
+        return self.final_speed_mps - self.filmed_final_speed_mps
+
+    def posture_differences_deg(self) -> list[tuple[str, float]]:
+        """Optimal minus filmed final posture per joint [deg], largest magnitude first."""
+        diffs = [(k, self.final_posture_deg[k] - self.filmed_final_posture_deg[k])
+                 for k in POSTURE_KEYS]
+        return sorted(diffs, key=lambda item: -abs(item[1]) if math.isfinite(item[1]) else 0.0)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "results_format": self.results_format,
+            "session_id": self.session_id,
+            "final_speed_mps": _number(self.final_speed_mps),
+            "takeoff_angle_deg": _number(self.takeoff_angle_deg),
+            "final_posture_deg": {k: _number(v) for k, v in self.final_posture_deg.items()},
+            "filmed_final_speed_mps": _number(self.filmed_final_speed_mps),
+            "filmed_takeoff_angle_deg": _number(self.filmed_takeoff_angle_deg),
+            "filmed_final_posture_deg": {k: _number(v)
+                                         for k, v in self.filmed_final_posture_deg.items()},
+            "speed_gain_mps": _number(self.speed_gain_mps),
+            "method": self.method,
+            "software_version": self.software_version,
+            "input_hash": self.input_hash,
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> SessionSummary:
+        """Read back what :meth:`as_dict` wrote (``null`` becomes NaN)."""
+
+        def num(value: Any) -> float:
+            return math.nan if value is None else float(value)
+
+        return cls(
+            session_id=str(data["session_id"]),
+            final_speed_mps=num(data["final_speed_mps"]),
+            takeoff_angle_deg=num(data["takeoff_angle_deg"]),
+            final_posture_deg={k: num(v) for k, v in data["final_posture_deg"].items()},
+            filmed_final_speed_mps=num(data["filmed_final_speed_mps"]),
+            filmed_takeoff_angle_deg=num(data["filmed_takeoff_angle_deg"]),
+            filmed_final_posture_deg={k: num(v)
+                                      for k, v in data["filmed_final_posture_deg"].items()},
+            input_hash=str(data["input_hash"]),
+            method=str(data["method"]),
+            software_version=str(data["software_version"]),
+            results_format=int(data["results_format"]),
+        )
+
+
+def filmed_at(kinematics: Kinematics, time_s: float) -> tuple[NDArray[np.float64],
+                                                               NDArray[np.float64]]:
+    """Filmed posture [rad] (4,) and centre-of-mass velocity [m/s] (2,) at ``time_s``.
+
+    Linear interpolation between film frames (``time_s`` on the film's clock);
+    a frame with a NaN column is skipped for that column.
+    """
+
+    def interp(column: NDArray[np.float64]) -> float:
+        ok = np.isfinite(column)
+        if not ok.any():
+            return math.nan
+        return float(np.interp(time_s, kinematics.time_s[ok], column[ok]))
+
+    posture = np.array([interp(kinematics.posture_rad[:, i]) for i in range(4)])
+    velocity = np.array([interp(kinematics.com_velocity_mps[:, i]) for i in range(2)])
+    return posture, velocity
+
+
+def summarise(session: Session, fit: FitResult, solution: StagedSolution, *,
+              input_hash: str) -> SessionSummary:
+    """The headline: the last stage of the optimum against the film at the end of take-off."""
+    posture, velocity = filmed_at(fit.kinematics, fit.takeoff_end_s)
+    return SessionSummary(
+        session_id=session.session_id,
+        final_speed_mps=float(solution.speed_mps[-1]),
+        takeoff_angle_deg=math.degrees(solution.takeoff_angle_rad),
+        final_posture_deg=posture_to_degrees_dict(solution.posture_rad[-1]),
+        filmed_final_speed_mps=float(np.hypot(*velocity)),
+        filmed_takeoff_angle_deg=math.degrees(math.atan2(velocity[1], velocity[0])),
+        filmed_final_posture_deg=posture_to_degrees_dict(posture),
+        input_hash=input_hash,
+        method=solution.method.value,
+    )
+
+
+def write_kinematics_csv(path: str | Path, kinematics: Kinematics) -> None:
+    """``kinematics.csv``: the filtered film, one row per frame (OUTPUTS.md)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(KINEMATICS_COLUMNS)
+    posture_deg = np.degrees(kinematics.posture_rad)
+    for i, frame in enumerate(kinematics.frame):
+        writer.writerow([
+            int(frame), _cell(kinematics.time_s[i]), *(_cell(v) for v in posture_deg[i]),
+            *(_cell(v) for v in kinematics.com_m[i]),
+            *(_cell(v) for v in kinematics.com_velocity_mps[i]), _cell(kinematics.force_n[i]),
+        ])
+    write_text_atomic(path, buffer.getvalue())
+
+
+def fit_dict(fit: FitResult) -> dict[str, Any]:
+    """What ``fit.json`` holds (OUTPUTS.md), JSON-ready."""
+    problem, seg, report = fit.problem, fit.segments, fit.force_fit
+    return {
+        "results_format": RESULTS_FORMAT,
+        "takeoff_start_s": _number(fit.takeoff_start_s),
+        "takeoff_end_s": _number(fit.takeoff_end_s),
+        "takeoff_duration_s": _number(fit.takeoff_duration_s),
+        "film_offset_s": _number(fit.film_offset_s),
+        "initial_velocity_mps": [_number(v) for v in problem.initial_velocity_mps],
+        "initial_posture_deg": {k: _number(v) for k, v in
+                                posture_to_degrees_dict(problem.initial_posture_rad).items()},
+        "filter_cutoff_hz": _number(fit.filter_cutoff_hz),
+        "segments": {
+            name: {"mass_kg": _number(seg.mass_kg[i]), "length_m": _number(seg.length_m[i]),
+                   "com_fraction": _number(seg.com_fraction[i]),
+                   "inertia_kgm2": _number(seg.inertia_kgm2[i])}
+            for i, name in enumerate(SEGMENTS)
+        },
+        "inertia_table": fit.inertia_table,
+        "force_coefficients": {k: _number(v) for k, v in report.coefficients.as_dict().items()},
+        "force_fit": {"method": report.method, "rms_n": _number(report.rms_n),
+                      "loo_rms_n": _number(report.loo_rms_n),
+                      "condition_number": _number(report.condition_number),
+                      "warnings": list(report.warnings)},
+        "sources": dict(fit.sources),
+    }
+
+
+def write_fit_json(path: str | Path, fit: FitResult) -> None:
+    """``fit.json``: what fit found and where each value came from (OUTPUTS.md)."""
+    write_text_atomic(path, _json_text(fit_dict(fit)))
+
+
+def write_summary_json(path: str | Path, summary: SessionSummary) -> None:
+    """``summary.json``: the headline, with the software version and the input hash."""
+    write_text_atomic(path, _json_text(summary.as_dict()))
+
+
+# --- the resolved configuration ------------------------------------------------------------
+
+def resolved_config(session: Session, fit: FitResult) -> dict[str, Any]:
+    """``session.toml`` with every default and every ``"auto"`` replaced by the value used.
+
+    Keys this module does not know (file names, column names, formats) are kept
+    as the session wrote them; the rest come from the records, so what is shown
+    is what was solved.
+    """
+    raw = _read_raw(session.root / "session.toml")
+    problem, settings = fit.problem, session.optimize
+    config: dict[str, Any] = {k: v for k, v in raw.items() if not isinstance(v, dict)}
+    config["format"] = raw.get("format", 1)
+    config["session_id"] = session.session_id
+
+    def section(name: str) -> dict[str, Any]:
+        value = raw.get(name, {})
+        return dict(value) if isinstance(value, dict) else {}
+
+    athlete = session.athlete
+    config["athlete"] = {"name": athlete.name, "stature_m": athlete.stature_m,
+                         "body_mass_kg": athlete.body_mass_kg,
+                         "ski_mass_kg": athlete.ski_mass_kg, "sex": athlete.sex.value}
+    config["hill"] = {"name": session.hill.name,
+                      "table_inclination_deg": math.degrees(session.hill.table_inclination_rad)}
+    film = section("film") | {"fps": session.film.fps}
+    for key in ("takeoff_start_frame", "takeoff_end_frame"):
+        value = getattr(session.film, key)
+        if value is not None:
+            film[key] = int(value)
+    config["film"] = film
+    config["force_plate"] = section("force_plate") | {"rate_hz": session.force.rate_hz,
+                                                      "threshold_n": session.force.threshold_n}
+    config["sync"] = {"film_offset_s": fit.film_offset_s}
+    config["filter"] = {"cutoff_hz": fit.filter_cutoff_hz,
+                        "max_gap_frames": session.filter.max_gap_frames}
+    config["aerodynamics"] = {
+        "frontal_area_m2": dict(zip(FRONTAL_AREA_KEYS, problem.frontal_area_m2.tolist(),
+                                    strict=True)),
+        "lift_drag_ratio": problem.lift_drag_ratio.tolist(),
+    }
+    optimize = settings.to_dict() | {
+        "stages": problem.stages,
+        "takeoff_duration_s": problem.takeoff_duration_s,
+        "initial_velocity_mps": problem.initial_velocity_mps.tolist(),
+        "initial_posture_deg": posture_to_degrees_dict(problem.initial_posture_rad),
+        "final_posture_deg": posture_to_degrees_dict(problem.final_posture_rad),
+        "inertia": dict(zip(INERTIA_KEYS, problem.inertia_kgm2.tolist(), strict=True)),
+    }
+    config["optimize"] = optimize
+    for name, value in raw.items():  # sections this module does not resolve, kept as written
+        if isinstance(value, dict) and name not in config:
+            config[name] = value
+    return config
+
+
+def _read_raw(path: Path) -> dict[str, Any]:
+    with path.open("rb") as stream:
+        return tomllib.load(stream)
+
+
+def _auto_keys(session: Session, fit: FitResult) -> list[str]:
+    """The dotted keys whose value fit found rather than the file gave, with their source."""
+    settings = session.optimize
+    found = [
+        ("optimize.takeoff_duration_s", settings.takeoff_duration_s is None),
+        ("optimize.initial_velocity_mps", settings.initial_velocity_mps is None),
+        ("optimize.initial_posture_deg", settings.initial_posture_rad is None),
+        ("optimize.inertia", settings.inertia_kgm2 is None),
+        ("filter.cutoff_hz", session.filter.cutoff_hz is None),
+        ("sync.film_offset_s", session.sync.film_offset_s is None),
+        ("aerodynamics.lift_drag_ratio", session.aerodynamics.lift_drag_table is not None),
+    ]
+    labels = []
+    for key, is_found in found:
+        if is_found:
+            source = fit.sources.get(key.split(".", 1)[1])
+            labels.append(f"{key} ({source})" if source else key)
+    return labels
+
+
+def write_config_toml(path: str | Path, session: Session, fit: FitResult) -> None:
+    """``config.toml``: the resolved configuration, next to the results."""
+    autos = _auto_keys(session, fit)
+    header = [
+        f"# The configuration session {session.session_id!r} was solved with: its session.toml",
+        "# with every default and every \"auto\" made explicit. File names are relative to",
+        f"# {session.root}. Written by skijump {__version__}.",
+    ]
+    if autos:
+        header.append("# Found by fit, not given: " + ", ".join(autos) + " (see fit.json).")
+    write_text_atomic(path, "\n".join(header) + "\n\n" + to_toml(resolved_config(session, fit)))
+
+
+# --- a small TOML writer (the standard library reads TOML but does not write it) -----------
+
+def _toml_key(key: str) -> str:
+    bare = key.replace("_", "").replace("-", "").isalnum() and key.isascii()
+    return key if bare else json.dumps(key)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        value = float(value)
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)  # a JSON string is a TOML basic string
+    if isinstance(value, dt.datetime | dt.date | dt.time):
+        return value.isoformat()
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}"
+                                for k, v in value.items()) + " }"
+    raise TypeError(f"cannot write {type(value).__name__} as TOML")
+
+
+def to_toml(data: Mapping[str, Any]) -> str:
+    """TOML text for ``data``: top-level scalars, then one ``[section]`` per table.
+
+    Tables nested inside a section are written inline, which every TOML reader
+    accepts; ``tomllib.loads(to_toml(d)) == d`` for the values this module writes.
+    """
+    lines = [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in data.items()
+             if not isinstance(v, Mapping)]
+    for name, table in data.items():
+        if isinstance(table, Mapping):
+            lines += ["", f"[{_toml_key(name)}]"]
+            lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in table.items()]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,332 @@
+"""One session end to end: the function that ``skijump run``, the local worker pool and a
+Dask cluster all call.
+
+:func:`run_session` reads a session folder, fits it, solves the staged
+optimum, files the replay and writes every result of OUTPUTS.md into
+``OUT/<session_id>/``. It never writes into the session folder. The results
+are written into a temporary folder beside the final one and renamed into
+place at the end, so a run killed at any moment (``kill -9`` included) leaves
+either the previous complete results or the new complete results under the
+final name, never a mixture; the temporary folders such a kill leaves behind
+are removed by the next run of the same session.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import math
+import os
+import re
+import shutil
+import socket
+import tempfile
+import time
+import tomllib
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+
+from skijump.errors import ConfigError, DataFileError
+from skijump.pipeline.hashing import input_hash
+from skijump.pipeline.run_results import (
+    RESULTS_FORMAT,
+    SessionSummary,
+    summarise,
+    write_config_toml,
+    write_fit_json,
+    write_kinematics_csv,
+    write_summary_json,
+)
+
+__all__ = [
+    "Status",
+    "SessionOutcome",
+    "STEPS",
+    "RUN_SETTINGS",
+    "SESSION_FILE",
+    "run_session",
+    "peek_session_id",
+    "current_summary",
+    "remove_stale_partials",
+]
+
+logger = logging.getLogger(__name__)
+
+SESSION_FILE = "session.toml"
+
+#: Settings of the pipeline itself that shape the results; part of the input hash.
+RUN_SETTINGS = {"results_format": RESULTS_FORMAT}
+
+#: What :func:`run_session` reports to its ``progress`` callback, in order.
+STEPS: tuple[str, ...] = ("read", "fit", "optimize", "replay", "results")
+
+#: A session id becomes a folder name: letters, digits, ".", "_", "-", not starting with ".".
+_SAFE_ID = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9._-]{0,199}")
+
+#: Names of the temporary folders beside ``OUT/<session_id>``.
+_PARTIAL = re.compile(r"\.(?P<id>.+)\.(?:partial|old)-(?P<pid>\d+)@(?P<host>[A-Za-z0-9_]*)-.+")
+
+#: A temporary folder from another host is stale after this long (its pid cannot be checked).
+FOREIGN_PARTIAL_AGE_S = 24 * 3600.0
+
+
+class Status(StrEnum):
+    """What happened to a session in a run (``batch.csv``'s ``status``)."""
+
+    OK = "ok"
+    FAILED = "failed"
+    SKIPPED = "skipped"  # its inputs are unchanged since an earlier successful result
+
+
+@dataclass(frozen=True)
+class SessionOutcome:
+    """The result of one session, small enough to send back from a worker.
+
+    Attributes
+    ----------
+    session_id, session_dir
+        Which session.
+    status
+        ok, failed or skipped.
+    error
+        The one-line error of a failed session, else ``""``.
+    input_hash
+        :func:`~skijump.pipeline.hashing.input_hash` of the session (``""`` if it
+        could not be computed).
+    final_speed_mps, takeoff_angle_deg, speed_gain_mps
+        The headline (NaN for a failed session).
+    seconds
+        Wall time spent on the session [s].
+    results_dir
+        ``OUT/<session_id>`` when there are results.
+    """
+
+    session_id: str
+    session_dir: Path
+    status: Status
+    error: str = ""
+    input_hash: str = ""
+    final_speed_mps: float = math.nan
+    takeoff_angle_deg: float = math.nan
+    speed_gain_mps: float = math.nan
+    seconds: float = 0.0
+    results_dir: Path | None = None
+
+    @classmethod
+    def from_summary(cls, summary: SessionSummary, *, session_dir: Path, status: Status,
+                     seconds: float, results_dir: Path) -> SessionOutcome:
+        return cls(session_id=summary.session_id, session_dir=session_dir, status=status,
+                   input_hash=summary.input_hash, final_speed_mps=summary.final_speed_mps,
+                   takeoff_angle_deg=summary.takeoff_angle_deg,
+                   speed_gain_mps=summary.speed_gain_mps, seconds=seconds,
+                   results_dir=results_dir)
+
+
+def peek_session_id(session_dir: Path) -> str:
+    """The session's id without reading the session: ``session_id`` or the folder's name.
+
+    A ``session.toml`` that cannot be parsed gives the folder's name here; the
+    full read reports what is wrong with it.
+    """
+    try:
+        with (session_dir / SESSION_FILE).open("rb") as stream:
+            value = tomllib.load(stream).get("session_id")
+    except (OSError, tomllib.TOMLDecodeError):
+        value = None
+    return value if isinstance(value, str) else session_dir.name
+
+
+def _check_session_id(session_id: str, session_dir: Path) -> None:
+    if not _SAFE_ID.fullmatch(session_id):
+        raise ConfigError(
+            f"expected a name usable as a folder (letters, digits, '.', '_', '-', not "
+            f"starting with '.'), found {session_id!r}",
+            file=session_dir / SESSION_FILE, location="session_id",
+        )
+
+
+def current_summary(results_dir: Path, digest: str) -> SessionSummary | None:
+    """The summary of complete results in ``results_dir`` computed from ``digest``, if any."""
+    try:
+        summary = SessionSummary.from_dict(
+            json.loads((results_dir / "summary.json").read_text(encoding="utf-8")))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return summary if summary.input_hash == digest else None
+
+
+def _host_tag() -> str:
+    return re.sub(r"[^A-Za-z0-9_]", "_", socket.gethostname())
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, someone else's
+        return True
+    return True
+
+
+def remove_stale_partials(out_root: Path, session_id: str | None = None) -> list[Path]:
+    """Remove temporary result folders left by killed runs; return what was removed.
+
+    A temporary folder is stale when the process that made it is gone (same
+    host), or, made on another host (a cluster worker), when it is older than
+    :data:`FOREIGN_PARTIAL_AGE_S`. ``session_id`` limits the sweep to one session.
+    """
+    removed = []
+    here = _host_tag()
+    try:
+        entries = list(out_root.iterdir())
+    except FileNotFoundError:
+        return removed
+    for entry in entries:
+        match = _PARTIAL.fullmatch(entry.name)
+        if match is None or (session_id is not None and match["id"] != session_id):
+            continue
+        stale = False
+        if match["host"] == here:
+            stale = not _pid_alive(int(match["pid"]))
+        else:
+            with contextlib.suppress(FileNotFoundError):
+                stale = time.time() - entry.stat().st_mtime > FOREIGN_PARTIAL_AGE_S
+        if stale:
+            shutil.rmtree(entry, ignore_errors=True)
+            removed.append(entry)
+            logger.info("removed %s, left by a run that was killed", entry)
+    return removed
+
+
+@contextlib.contextmanager
+def _staging_folder(out_root: Path, session_id: str) -> Iterator[Path]:
+    """A fresh temporary folder beside ``OUT/<session_id>``, removed if the block fails."""
+    out_root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{session_id}.partial-{os.getpid()}@{_host_tag()}-",
+                                dir=out_root))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _publish(staged: Path, final: Path) -> None:
+    """Rename ``staged`` onto ``final``, moving earlier results aside first.
+
+    A folder cannot be renamed onto a non-empty one, so the old results go to
+    a temporary name, the new ones take the final name, and the old are
+    deleted. Retried when another run of the same session publishes in between.
+    """
+    for _ in range(10):
+        aside = final.parent / f".{final.name}.old-{os.getpid()}@{_host_tag()}-{time.time_ns()}"
+        with contextlib.suppress(FileNotFoundError):
+            os.rename(final, aside)
+        try:
+            os.rename(staged, final)
+        except OSError:  # another run published in between: move its results aside too
+            shutil.rmtree(aside, ignore_errors=True)
+            continue
+        shutil.rmtree(aside, ignore_errors=True)
+        return
+    raise OSError(f"could not rename {staged} onto {final}: other runs keep replacing it")
+
+
+def _check_outside(out_root: Path, session_dir: Path) -> None:
+    if out_root == session_dir or session_dir in out_root.parents:
+        raise DataFileError(
+            f"the output folder {out_root} is inside the session folder, which skijump never "
+            f"writes into; choose an output folder elsewhere",
+            file=session_dir,
+        )
+
+
+def run_session(
+    session_dir: str | Path,
+    out_root: str | Path,
+    *,
+    force: bool = False,
+    progress: Callable[[str], None] | None = None,
+) -> SessionOutcome:
+    """Read, fit, optimise and replay one session; write its results into ``OUT/<session_id>``.
+
+    Parameters
+    ----------
+    session_dir
+        The session folder (holding ``session.toml``); only read.
+    out_root
+        The output folder OUT; the results go to ``OUT/<session_id>/``.
+    force
+        Recompute even when ``OUT/<session_id>`` holds complete results of the
+        same inputs (same :func:`~skijump.pipeline.hashing.input_hash`).
+    progress
+        Called with each name of :data:`STEPS` as that step starts.
+
+    Returns
+    -------
+    SessionOutcome
+        Status ok, or skipped when the results were current and ``force`` is False.
+
+    Raises
+    ------
+    SessionError
+        The session was refused (the message names the file, the key or row, and why).
+        Nothing is left under ``OUT/<session_id>`` that was not there before.
+    """
+    from skijump import fit, ingest, optimize, viz  # the stages load on first use only
+
+    started = time.perf_counter()
+    session_dir = Path(session_dir).resolve()
+    out_root = Path(out_root).resolve()
+    if not (session_dir / SESSION_FILE).is_file():
+        raise DataFileError("required file is missing: a session folder holds session.toml",
+                            file=session_dir / SESSION_FILE)
+    _check_outside(out_root, session_dir)
+    session_id = peek_session_id(session_dir)
+    _check_session_id(session_id, session_dir)
+    digest = input_hash(session_dir, settings=RUN_SETTINGS)
+
+    if not force and (summary := current_summary(out_root / session_id, digest)) is not None:
+        logger.info("%s: inputs unchanged since %s, skipped", session_id, out_root / session_id)
+        return SessionOutcome.from_summary(summary, session_dir=session_dir,
+                                           status=Status.SKIPPED,
+                                           seconds=time.perf_counter() - started,
+                                           results_dir=out_root / session_id)
+
+    def step(name: str) -> None:
+        logger.info("%s: %s (%.2f s)", session_id, name, time.perf_counter() - started)
+        if progress is not None:
+            progress(name)
+
+    step("read")
+    session = ingest.read_session(session_dir)
+    _check_session_id(session.session_id, session_dir)
+    step("fit")
+    fitted = fit.fit_session(session)
+    step("optimize")
+    solution = optimize.solve(fitted.problem)
+
+    from skijump.pipeline.results import write_stages_csv
+
+    remove_stale_partials(out_root, session.session_id)
+    final = out_root / session.session_id
+    with _staging_folder(out_root, session.session_id) as staged:
+        step("replay")
+        viz.write_recording(staged / "recording.rrd", session, fitted, solution)
+        viz.write_posture_png(staged / "posture.png", session, fitted, solution)
+        step("results")
+        summary = summarise(session, fitted, solution, input_hash=digest)
+        write_stages_csv(staged / "stages.csv", solution)
+        write_kinematics_csv(staged / "kinematics.csv", fitted.kinematics)
+        write_fit_json(staged / "fit.json", fitted)
+        write_config_toml(staged / "config.toml", session, fitted)
+        write_summary_json(staged / "summary.json", summary)  # last: marks the folder complete
+        _publish(staged, final)
+    seconds = time.perf_counter() - started
+    logger.info("%s: done in %.2f s, results in %s", session.session_id, seconds, final)
+    return SessionOutcome.from_summary(summary, session_dir=session_dir, status=Status.OK,
+                                       seconds=seconds, results_dir=final)
