@@ -1,0 +1,169 @@
+"""Text-table plumbing shared by the CSV-like readers: decoding, comments, numeric cells.
+
+Every reader here keeps the file's own line numbers, so that a bad cell is
+reported as ``file: line 17, column 'knee_x': ...`` whatever comments, header
+block or blank lines came before it.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump.errors import DataFileError
+
+#: Cells read as "not digitised / not measured" (DLTdv and MATLAB write NaN).
+MISSING_CELLS = frozenset({"", "nan", "NaN", "NAN", "-nan", "na", "NA", "N/A"})
+
+
+def read_text(path: Path, *, name: str | None = None) -> str:
+    """The file decoded as UTF-8 (a byte-order mark is dropped), or a :class:`DataFileError`."""
+    label = name or str(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise DataFileError("file not found", file=label) from None
+    except OSError as error:
+        raise DataFileError(f"cannot be read ({error.strerror})", file=label) from None
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        line = data[: error.start].count(b"\n") + 1
+        raise DataFileError(f"expected UTF-8 text, found byte 0x{data[error.start]:02x} "
+                            f"that is not (save the file as UTF-8)",
+                            file=label, location=f"line {line}") from None
+    if "\x00" in text:
+        line = text[: text.index("\x00")].count("\n") + 1
+        raise DataFileError("expected text, found a NUL byte (a binary file, or UTF-16?)",
+                            file=label, location=f"line {line}")
+    return text
+
+
+@dataclass(frozen=True)
+class TextTable:
+    """A delimited table: its header, its rows as strings, and each row's line in the file."""
+
+    file: str
+    columns: tuple[str, ...]
+    rows: list[list[str]]
+    lines: list[int]
+    header_line: int
+
+    def column_index(self, name: str, *, what: str = "column") -> int:
+        try:
+            return self.columns.index(name)
+        except ValueError:
+            raise DataFileError(
+                f"expected a {what} named {name!r}, found columns "
+                f"{', '.join(repr(c) for c in self.columns)}",
+                file=self.file, location=f"line {self.header_line}",
+            ) from None
+
+    def numbers(self, name: str, *, allow_missing: bool = True) -> NDArray[np.float64]:
+        """Column ``name`` as float64, NaN for an empty/NaN cell (or an error if not allowed)."""
+        return self.numbers_at(self.column_index(name), allow_missing=allow_missing)
+
+    def numbers_at(self, index: int, *, allow_missing: bool = True) -> NDArray[np.float64]:
+        cells = [row[index] for row in self.rows]
+        if all(cells):
+            try:  # fast path: every cell a plain number
+                values = np.array(cells, dtype=np.float64)
+            except ValueError:
+                pass
+            else:
+                if np.all(np.isfinite(values)):
+                    return values
+        return _slow_numbers(self, index, cells, allow_missing)
+
+
+def _slow_numbers(table: TextTable, index: int, cells: Sequence[str],
+                  allow_missing: bool) -> NDArray[np.float64]:
+    out = np.empty(len(cells))
+    name = table.columns[index]
+    for i, cell in enumerate(cells):
+        text = cell.strip()
+        if text in MISSING_CELLS:
+            if not allow_missing:
+                found = repr(text) if text else "an empty cell"
+                raise DataFileError(f"expected a number, found {found}", file=table.file,
+                                    location=f"line {table.lines[i]}, column {name!r}")
+            out[i] = math.nan
+            continue
+        try:
+            value = float(text)
+        except ValueError:
+            raise DataFileError(f"expected a number, found {text!r}", file=table.file,
+                                location=f"line {table.lines[i]}, column {name!r}") from None
+        if not math.isfinite(value):
+            raise DataFileError(f"expected a finite number, found {text!r}", file=table.file,
+                                location=f"line {table.lines[i]}, column {name!r}")
+        out[i] = value
+    return out
+
+
+def _delimiter(header: str) -> str:
+    """Comma unless the header line clearly uses tabs or semicolons."""
+    counts = {d: header.count(d) for d in (",", "\t", ";")}
+    return max(counts, key=lambda d: (counts[d], d == ","))
+
+
+def parse_table(text: str, *, file: str, header_starts_with: str | None = None,
+                header_contains: Sequence[str] = (), comment: str = "#") -> TextTable:
+    """Split delimited text into a :class:`TextTable`.
+
+    Lines starting with ``comment`` and blank lines are skipped. The header is
+    the first remaining line, or, for lab exports with a header block, the
+    first line whose cells start with ``header_starts_with`` or include every
+    name in ``header_contains``. Every data row must have as many cells as the
+    header (a trailing empty cell is tolerated).
+    """
+    numbered = [(i + 1, line) for i, line in enumerate(text.splitlines())
+                if line.strip() and not line.lstrip().startswith(comment)]
+    if not numbered:
+        raise DataFileError("expected a header line and data rows, found no data", file=file)
+    start = 0
+    if header_starts_with is not None or header_contains:
+        for k, (_, line) in enumerate(numbered):
+            cells = [c.strip() for c in next(csv.reader([line], delimiter=_delimiter(line)))]
+            if (header_starts_with is None or (cells and cells[0] == header_starts_with)) and \
+                    all(name in cells for name in header_contains):
+                start = k
+                break
+        else:
+            wanted = header_starts_with or ", ".join(repr(n) for n in header_contains)
+            raise DataFileError(f"expected a header line with column {wanted}, found none",
+                                file=file, location="header")
+    header_line, header = numbered[start]
+    delimiter = _delimiter(header)
+    body = numbered[start + 1:]
+    parsed = list(csv.reader([header] + [line for _, line in body], delimiter=delimiter))
+    columns = [c.strip() for c in parsed[0]]
+    while columns and columns[-1] == "":  # a trailing delimiter on the header
+        columns.pop()
+    if not columns or any(not c for c in columns):
+        raise DataFileError("expected a header of named columns, found an empty column name",
+                            file=file, location=f"line {header_line}")
+    duplicated = sorted({c for c in columns if columns.count(c) > 1})
+    if duplicated:
+        raise DataFileError(f"column {duplicated[0]!r} appears more than once",
+                            file=file, location=f"line {header_line}")
+    width = len(columns)
+    rows: list[list[str]] = []
+    for (line_no, _), cells in zip(body, parsed[1:], strict=True):
+        if len(cells) > width and all(not c.strip() for c in cells[width:]):
+            cells = cells[:width]
+        if len(cells) != width:
+            raise DataFileError(f"expected {width} cells as in the header, found {len(cells)}",
+                                file=file, location=f"line {line_no}")
+        rows.append(cells)
+    if not rows:
+        raise DataFileError("expected data rows after the header, found none", file=file,
+                            location=f"line {header_line}")
+    return TextTable(file=file, columns=tuple(columns), rows=rows,
+                     lines=[n for n, _ in body], header_line=header_line)

@@ -1,0 +1,126 @@
+"""C3D files (markers and force platforms) through ezc3d.
+
+Both readers return ``(data, metadata)``: the values in the file's own units
+and axes, and what the file says about them (rates, units, labels, counts).
+Turning them into a session's film points and force log is the caller's job.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump.errors import DataFileError
+
+__all__ = ["read_c3d_markers", "read_c3d_platforms"]
+
+
+def _open(path: Path, label: str, *, platforms: bool) -> Any:
+    import ezc3d  # imported here: a heavy extension only C3D sessions need
+
+    if not path.is_file():
+        raise DataFileError("file not found", file=label)
+    try:
+        return ezc3d.c3d(str(path), extract_forceplat_data=platforms)
+    except Exception as error:  # ezc3d raises bare RuntimeError/IndexError on damage
+        raise DataFileError(f"not a readable C3D file ({error})", file=label) from None
+
+
+def _param(c3d: Any, group: str, name: str, label: str, default: Any = None) -> Any:
+    try:
+        return c3d["parameters"][group][name]["value"]
+    except KeyError:
+        if default is not None:
+            return default
+        raise DataFileError(f"expected the C3D parameter {group}:{name}, found none",
+                            file=label, location=f"{group}:{name}") from None
+
+
+def read_c3d_markers(path: str | Path, *, name: str | None = None
+                     ) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any]]:
+    """Markers of a C3D file.
+
+    Parameters
+    ----------
+    path
+        The ``.c3d`` file.
+    name
+        How to name the file in messages (default: the path).
+
+    Returns
+    -------
+    data : dict
+        Label → positions in the file's units and axes, shape ``(n, 3)``; NaN
+        where the point is invalid (negative residual).
+    metadata : dict
+        ``rate_hz``, ``units`` (POINT:UNITS, e.g. ``"mm"``), ``labels`` (in
+        file order), ``first_frame`` (0-based, as ezc3d gives it),
+        ``frame_count``, ``point_count``.
+    """
+    path = Path(path)
+    label = name or str(path)
+    c3d = _open(path, label, platforms=False)
+    points = np.asarray(c3d["data"]["points"], dtype=np.float64)  # (4, k, n)
+    labels = [str(s).strip() for s in _param(c3d, "POINT", "LABELS", label)]
+    residual = c3d["data"]["meta_points"].get("residuals") if "meta_points" in c3d["data"] \
+        else None
+    xyz = np.moveaxis(points[:3], (0, 1, 2), (2, 1, 0))  # (n, k, 3)
+    if residual is not None and residual.size:
+        xyz = np.where((np.moveaxis(residual[0], 0, 1) < 0)[..., None], np.nan, xyz)
+    units = _param(c3d, "POINT", "UNITS", label, default=["mm"])
+    rate = _param(c3d, "POINT", "RATE", label)
+    metadata = {
+        "rate_hz": float(np.ravel(rate)[0]),
+        "units": str(units[0]).strip() if len(units) else "mm",
+        "labels": tuple(labels[: xyz.shape[1]]),
+        "first_frame": int(c3d["header"]["points"]["first_frame"]),
+        "frame_count": int(xyz.shape[0]),
+        "point_count": int(xyz.shape[1]),
+    }
+    data = {lab: xyz[:, i, :] for i, lab in enumerate(metadata["labels"])}
+    return data, metadata
+
+
+def read_c3d_platforms(path: str | Path, *, name: str | None = None
+                       ) -> tuple[list[dict[str, NDArray[np.float64]]], dict[str, Any]]:
+    """Force platforms of a C3D file, as ezc3d computes them from the analog channels.
+
+    Returns
+    -------
+    data : list of dict
+        One per platform: ``force_n`` and ``moment_nmm`` shape ``(m, 3)`` in
+        the platform's axes (``Fx, Fy, Fz``), ``center_of_pressure`` ``(m, 3)``
+        (meaningless while unloaded).
+    metadata : dict
+        ``analog_rate_hz``, ``analog_channel_count``, ``analog_units`` (per
+        channel), ``platform_count``, ``platform_types``, ``force_units`` (per
+        platform), ``first_analog_frame``.
+    """
+    path = Path(path)
+    label = name or str(path)
+    c3d = _open(path, label, platforms=True)
+    platforms = c3d["data"].get("platform", [])
+    data = [
+        {
+            "force_n": np.asarray(p["force"], dtype=np.float64).T,
+            "moment_nmm": np.asarray(p["moment"], dtype=np.float64).T,
+            "center_of_pressure": np.asarray(p["center_of_pressure"], dtype=np.float64).T,
+        }
+        for p in platforms
+    ]
+    analogs = np.asarray(c3d["data"]["analogs"])
+    metadata = {
+        "analog_rate_hz": float(np.ravel(_param(c3d, "ANALOG", "RATE", label))[0]),
+        "analog_channel_count": int(analogs.shape[1]),
+        "analog_units": tuple(str(u).strip() for u in _param(c3d, "ANALOG", "UNITS", label,
+                                                             default=[])),
+        "platform_count": len(data),
+        "platform_types": tuple(int(t) for t in np.ravel(
+            _param(c3d, "FORCE_PLATFORM", "TYPE", label, default=[]))),
+        "force_units": tuple(str(p["unit_force"]) for p in platforms),
+        "first_analog_frame": int(c3d["header"]["analogs"]["first_frame"]),
+    }
+    return data, metadata

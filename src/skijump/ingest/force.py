@@ -1,0 +1,218 @@
+"""The take-off table's force plate → :class:`~skijump.core.records.ForceLog`.
+
+Three log formats (``force_plate.log_format``): a lab CSV (header block,
+``#`` comments, named columns, ``time_s`` or ``rate_hz``), the force platforms
+of a C3D file (ezc3d's platform force, in N) and an OpenSim MOT table.
+
+Sign
+----
+The record holds the force on the jumper, so the normal component is positive
+while the plate is loaded. Plates and exporters differ: some write the force
+the jumper exerts on the plate (pointing into it, so negative when loaded).
+When the normal column's largest magnitude is negative, the log is read as
+that convention and *both* components are negated (Newton's third law); the
+tangential component keeps the file's axis otherwise. This is logged.
+
+Samples that are NaN, or whose magnitude reaches ``saturation_n``, are kept
+(as read) and flagged ``valid = False``.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump.core.records import ForceLog
+from skijump.errors import ConfigError, DataFileError, FitError
+from skijump.ingest._text import parse_table, read_text
+from skijump.ingest.c3d import read_c3d_platforms
+from skijump.ingest.opensim import read_mot
+
+__all__ = ["LogFormat", "ForceRequest", "FORCE_READERS", "read_force_log", "read_force_csv"]
+
+logger = logging.getLogger(__name__)
+
+#: Relative disagreement tolerated between ``rate_hz`` and the time column's rate.
+_RATE_TOLERANCE = 1e-3
+
+
+class LogFormat(StrEnum):
+    """``force_plate.log_format``."""
+
+    CSV = "csv"
+    C3D = "c3d"
+    MOT = "mot"
+
+
+@dataclass(frozen=True)
+class ForceRequest:
+    """What ``[force_plate]`` says (already checked for types)."""
+
+    path: Path
+    name: str
+    normal_column: str
+    tangential_column: str | None = None
+    rate_hz: float | None = None
+    platform: int = 0
+    threshold_n: float = 50.0
+    saturation_n: float | None = None
+    settings_file: str = "session.toml"
+
+
+@dataclass(frozen=True)
+class _Columns:
+    time_s: NDArray[np.float64]
+    normal_n: NDArray[np.float64]
+    tangential_n: NDArray[np.float64]
+    location: str  # where the normal force is, for messages
+
+
+def _uniform_time(count: int, rate_hz: float) -> NDArray[np.float64]:
+    return np.arange(count) / rate_hz
+
+
+def read_force_csv(request: ForceRequest) -> _Columns:
+    """A lab CSV: header block, ``#`` comments, named columns in N, ``time_s`` or a rate."""
+    table = parse_table(read_text(request.path, name=request.name), file=request.name,
+                        header_contains=(request.normal_column,))
+    normal = table.numbers(request.normal_column)
+    tangential = table.numbers(request.tangential_column) if request.tangential_column \
+        else np.full_like(normal, np.nan)
+    if "time_s" in table.columns:
+        time = table.numbers("time_s", allow_missing=False)
+        _check_time(time, file=request.name, lines=table.lines)
+        if request.rate_hz is not None and len(time) > 1:
+            found = (len(time) - 1) / (time[-1] - time[0])
+            if abs(found - request.rate_hz) > _RATE_TOLERANCE * request.rate_hz:
+                raise ConfigError(f"says {request.rate_hz:g} Hz but the time_s column of "
+                                  f"{request.name} runs at {found:g} Hz",
+                                  file=request.settings_file, location="force_plate.rate_hz")
+    elif request.rate_hz is not None:
+        time = _uniform_time(len(normal), request.rate_hz)
+    else:
+        raise ConfigError(f"required key is missing ({request.name} has no time_s column)",
+                          file=request.settings_file, location="force_plate.rate_hz")
+    return _Columns(time, normal, tangential, f"column {request.normal_column!r}")
+
+
+def _check_time(time: NDArray[np.float64], *, file: str, lines: list[int] | None,
+                column: str = "time_s") -> None:
+    steps = np.diff(time)
+    if np.any(steps <= 0):
+        i = int(np.flatnonzero(steps <= 0)[0]) + 1
+        where = f"line {lines[i]}" if lines else f"row {i + 1}"
+        raise DataFileError(f"expected increasing times, found {time[i]:g} s after "
+                            f"{time[i - 1]:g} s", file=file, location=f"{where}, column {column!r}")
+
+
+#: ezc3d's platform force components.
+_PLATFORM_AXES = {"Fx": 0, "Fy": 1, "Fz": 2}
+
+
+def _platform_axis(request: ForceRequest, key: str, value: str) -> int:
+    try:
+        return _PLATFORM_AXES[value]
+    except KeyError:
+        raise ConfigError(f"expected one of 'Fx', 'Fy', 'Fz' for a C3D platform, found "
+                          f"{value!r}", file=request.settings_file,
+                          location=f"force_plate.{key}") from None
+
+
+def _read_c3d(request: ForceRequest) -> _Columns:
+    platforms, meta = read_c3d_platforms(request.path, name=request.name)
+    if not 0 <= request.platform < len(platforms):
+        raise ConfigError(f"expected a platform index 0..{len(platforms) - 1} "
+                          f"({request.name} has {len(platforms)}), found {request.platform}",
+                          file=request.settings_file, location="force_plate.platform")
+    force = platforms[request.platform]["force_n"]
+    normal = force[:, _platform_axis(request, "normal_column", request.normal_column)]
+    tangential = force[:, _platform_axis(request, "tangential_column",
+                                         request.tangential_column)] \
+        if request.tangential_column else np.full_like(normal, np.nan)
+    rate = meta["analog_rate_hz"]
+    time = (meta["first_analog_frame"] + np.arange(len(normal))) / rate
+    return _Columns(time, normal, tangential,
+                    f"platform {request.platform} {request.normal_column}")
+
+
+def _read_mot(request: ForceRequest) -> _Columns:
+    data, meta = read_mot(request.path, name=request.name)
+    if meta["time_column"] is None:
+        raise DataFileError("expected a 'time' column, found none", file=request.name,
+                            location="column names")
+    for key, column in (("normal_column", request.normal_column),
+                        ("tangential_column", request.tangential_column)):
+        if column is not None and column not in data.columns:
+            raise ConfigError(f"{request.name} has no column {column!r} (it has "
+                              f"{', '.join(c for c in data.columns)})",
+                              file=request.settings_file, location=f"force_plate.{key}")
+    time = data[meta["time_column"]].to_numpy()
+    if np.any(~np.isfinite(time)):
+        raise DataFileError("expected a time in every row, found an empty cell",
+                            file=request.name, location=f"column {meta['time_column']!r}")
+    _check_time(time, file=request.name, lines=None, column=meta["time_column"])
+    normal = data[request.normal_column].to_numpy()
+    tangential = data[request.tangential_column].to_numpy() if request.tangential_column \
+        else np.full_like(normal, np.nan)
+    return _Columns(time, normal, tangential, f"column {request.normal_column!r}")
+
+
+#: ``force_plate.log_format`` → reader of the raw columns.
+FORCE_READERS: dict[LogFormat, Callable[[ForceRequest], _Columns]] = {
+    LogFormat.CSV: read_force_csv,
+    LogFormat.C3D: _read_c3d,
+    LogFormat.MOT: _read_mot,
+}
+
+
+def _check_loading(columns: _Columns, valid: NDArray[np.bool_], request: ForceRequest) -> None:
+    """The log must load above the threshold and unload after loading."""
+    normal = np.where(valid, columns.normal_n, np.nan)
+    loaded = normal >= request.threshold_n
+    if not np.any(loaded):
+        peak = np.nanmax(normal) if np.any(valid) else float("nan")
+        raise FitError(f"the plate never loads: no valid sample reaches threshold_n = "
+                       f"{request.threshold_n:g} N (largest {peak:.1f} N)",
+                       file=request.name, location=columns.location)
+    first = int(np.argmax(loaded))
+    after = normal[first:]
+    if not np.any(after < request.threshold_n):
+        raise FitError(f"the plate never unloads: every valid sample after the first load "
+                       f"(t = {columns.time_s[first]:g} s) stays >= threshold_n = "
+                       f"{request.threshold_n:g} N, so take-off is not in the log",
+                       file=request.name, location=columns.location)
+
+
+def read_force_log(log_format: LogFormat, request: ForceRequest) -> ForceLog:
+    """Read the log, fix its sign, flag bad samples and check that it loads and unloads."""
+    columns = FORCE_READERS[log_format](request)
+    if len(columns.time_s) < 2:
+        raise DataFileError(f"expected at least 2 samples, found {len(columns.time_s)}",
+                            file=request.name, location=columns.location)
+    normal, tangential = columns.normal_n, columns.tangential_n
+    finite = np.isfinite(normal)
+    if np.any(finite) and -np.min(normal[finite]) > np.max(normal[finite]):
+        logger.info("%s: normal force negative while loaded: reading it as the force on the "
+                    "plate and negating both components", request.name)
+        normal, tangential = -normal, -tangential
+    valid = finite.copy()
+    if request.tangential_column:
+        valid &= np.isfinite(tangential)
+    if request.saturation_n is not None:
+        with np.errstate(invalid="ignore"):
+            valid &= np.abs(normal) < request.saturation_n
+            if request.tangential_column:
+                valid &= np.abs(tangential) < request.saturation_n
+    columns = _Columns(columns.time_s, normal, tangential, columns.location)
+    _check_loading(columns, valid, request)
+    time = columns.time_s
+    rate = float((len(time) - 1) / (time[-1] - time[0]))
+    return ForceLog(source=request.path, time_s=time, normal_n=normal,
+                    tangential_n=tangential, valid=valid, rate_hz=rate,
+                    threshold_n=request.threshold_n)

@@ -1,0 +1,339 @@
+"""Film points readers, one per ``film.points_format``, all ending in :class:`PlanarPoints`.
+
+:class:`PlanarPoints` is the common shape before calibration: frame numbers
+and the nine landmarks (:data:`~skijump.core.body.LANDMARKS`) as 2-D points in
+the file's own units: image pixels (with the file's y direction) or lengths in
+the plane of motion (y up). :mod:`skijump.ingest.film` takes it to metres in
+the table frame.
+
+========== ============================================= =============================
+format     file                                          landmark names
+========== ============================================= =============================
+wide-csv   ``frame, <landmark>_x, <landmark>_y, ...``     ours, in the header
+dltdv      DLTdv ``xypts.csv``, ``pt{i}_cam{j}_X/Y``      ``[film.landmarks]``: index i
+c3d        C3D markers (ezc3d), 3-D                      ``[film.landmarks]``: label
+trc        OpenSim TRC markers, 3-D                      ``[film.landmarks]``: label
+kinovea    Kinovea trajectory text or spreadsheet XML    ``[film.landmarks]``: label
+========== ============================================= =============================
+
+Without ``[film.landmarks]``, DLTdv points are taken in the order of
+:data:`~skijump.core.body.LANDMARKS` (pt1 = ski_tip, ...) and labelled
+formats must use our landmark names as labels.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump.core.body import LANDMARKS
+from skijump.errors import ConfigError, DataFileError
+from skijump.ingest._text import TextTable, parse_table, read_text
+from skijump.ingest.c3d import read_c3d_markers
+from skijump.ingest.kinovea import read_kinovea_text, read_kinovea_xml
+from skijump.ingest.opensim import read_trc
+
+__all__ = [
+    "PointsFormat",
+    "LengthUnit",
+    "PointsRequest",
+    "PlanarPoints",
+    "POINTS_READERS",
+    "read_points",
+    "read_wide_csv",
+    "read_dltdv",
+]
+
+
+class PointsFormat(StrEnum):
+    """``film.points_format``."""
+
+    WIDE_CSV = "wide-csv"
+    DLTDV = "dltdv"
+    C3D = "c3d"
+    TRC = "trc"
+    KINOVEA = "kinovea"
+
+
+class LengthUnit(StrEnum):
+    """``film.units``: pixels, or a length (Kinovea calibrates in cm)."""
+
+    PX = "px"
+    M = "m"
+    CM = "cm"
+    MM = "mm"
+
+    @property
+    def metres(self) -> float:
+        """Metres per unit (NaN for pixels)."""
+        return _METRES[self]
+
+
+_METRES = {LengthUnit.PX: float("nan"), LengthUnit.M: 1.0, LengthUnit.CM: 0.01,
+           LengthUnit.MM: 0.001}
+
+#: Spellings of units in files (C3D POINT:UNITS, TRC Units, Kinovea headers).
+_UNIT_ALIASES = {"px": LengthUnit.PX, "pixel": LengthUnit.PX, "pixels": LengthUnit.PX,
+                 "m": LengthUnit.M, "cm": LengthUnit.CM, "mm": LengthUnit.MM}
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class PointsRequest:
+    """What ``session.toml`` says about the points file (already checked for types)."""
+
+    path: Path
+    name: str  # the file as named in messages
+    fps: float | None
+    units: LengthUnit | None
+    landmarks: Mapping[str, str | int] | None = None
+    plane: tuple[str, str] = ("x", "z")
+    camera: int = 1
+    settings_file: str = "session.toml"
+
+
+@dataclass(frozen=True)
+class PlanarPoints:
+    """Landmarks in 2-D before calibration.
+
+    ``xy`` has shape ``(n, 9, 2)`` in ``units``, landmarks in the order of
+    :data:`LANDMARKS`, NaN where not digitised. ``y_down`` says whether image
+    y points down (meaningful for pixels only; lengths are y up). ``fps`` is
+    the rate the file carries, if any.
+    """
+
+    source: str
+    frame: NDArray[np.int64]
+    xy: NDArray[np.float64]
+    units: LengthUnit
+    y_down: bool = False
+    fps: float | None = None
+    labels: Mapping[str, str] = field(default_factory=dict)  # landmark → label in the file
+
+
+def _unit(text: str, *, file: str, location: str) -> LengthUnit:
+    try:
+        return _UNIT_ALIASES[text.strip().lower()]
+    except KeyError:
+        raise DataFileError(f"expected units of {', '.join(sorted(_UNIT_ALIASES))}, found "
+                            f"{text!r}", file=file, location=location) from None
+
+
+def _declared_units(request: PointsRequest, found: LengthUnit | None, where: str) -> LengthUnit:
+    """The file's own units, checked against ``film.units`` when both are given."""
+    if found is None:
+        if request.units is None:
+            raise ConfigError("required key is missing (the points file does not say its "
+                              "units)", file=request.settings_file, location="film.units")
+        return request.units
+    if request.units is not None and request.units is not found:
+        raise ConfigError(f"says {request.units.value!r} but {request.name} ({where}) says "
+                          f"{found.value!r}", file=request.settings_file, location="film.units")
+    return found
+
+
+def _consecutive_frames(frame: NDArray[np.float64], *, file: str, lines: list[int] | None
+                        ) -> NDArray[np.int64]:
+    if np.any(frame != np.round(frame)):
+        i = int(np.flatnonzero(frame != np.round(frame))[0])
+        raise DataFileError(f"expected an integer frame number, found {frame[i]:g}", file=file,
+                            location=f"line {lines[i]}" if lines else f"row {i + 1}")
+    steps = np.diff(frame)
+    if np.any(steps != 1):
+        i = int(np.flatnonzero(steps != 1)[0]) + 1
+        raise DataFileError(f"expected consecutive frames, found frame {frame[i]:g} after "
+                            f"{frame[i - 1]:g}", file=file,
+                            location=f"line {lines[i]}" if lines else f"row {i + 1}")
+    return frame.astype(np.int64)
+
+
+def _label_map(request: PointsRequest, *, default: Callable[[str], str | int]
+               ) -> dict[str, str | int]:
+    mapping = dict(request.landmarks) if request.landmarks else {}
+    return {lm: mapping.get(lm, default(lm)) for lm in LANDMARKS}
+
+
+# --- wide CSV -----------------------------------------------------------------------------------
+
+_WIDE_COLUMN = re.compile(r"^(.+)_([xy])$")
+
+
+def read_wide_csv(request: PointsRequest) -> PlanarPoints:
+    """``frame, ski_tip_x, ski_tip_y, ...``: one row per frame, image y down for pixels."""
+    table = parse_table(read_text(request.path, name=request.name), file=request.name,
+                        header_contains=("frame",))
+    expected = {f"{lm}_{a}" for lm in LANDMARKS for a in "xy"}
+    for column in table.columns:
+        if column != "frame" and column not in expected:
+            match = _WIDE_COLUMN.match(column)
+            what = (f"unknown landmark {match.group(1)!r}" if match
+                    else f"unknown column {column!r}")
+            raise DataFileError(f"{what} (expected frame and <landmark>_x/_y for landmarks "
+                                f"{', '.join(LANDMARKS)})", file=request.name,
+                                location=f"line {table.header_line}, column {column!r}")
+    missing = [c for c in (f"{lm}_{a}" for lm in LANDMARKS for a in "xy")
+               if c not in table.columns]
+    if missing:
+        raise DataFileError(f"missing column {missing[0]!r} (every landmark needs _x and _y)",
+                            file=request.name, location=f"line {table.header_line}")
+    frame = _consecutive_frames(table.numbers("frame", allow_missing=False),
+                                file=request.name, lines=table.lines)
+    xy = np.stack([np.column_stack([table.numbers(f"{lm}_x"), table.numbers(f"{lm}_y")])
+                   for lm in LANDMARKS], axis=1)
+    _pairs_complete(table, xy)
+    units = _declared_units(request, None, "")
+    return PlanarPoints(request.name, frame, xy, units, y_down=units is LengthUnit.PX)
+
+
+def _pairs_complete(table: TextTable, xy: NDArray[np.float64]) -> None:
+    half = np.isnan(xy[..., 0]) != np.isnan(xy[..., 1])
+    if np.any(half):
+        i, k = (int(v[0]) for v in np.nonzero(half))
+        raise DataFileError(f"landmark {LANDMARKS[k]!r} has only one of x and y",
+                            file=table.file, location=f"line {table.lines[i]}")
+
+
+# --- DLTdv ------------------------------------------------------------------------------------
+
+
+def read_dltdv(request: PointsRequest) -> PlanarPoints:
+    """DLTdv ``xypts.csv``: ``pt{i}_cam{j}_X/Y`` per point, NaN where missing, image y up.
+
+    Row k of the file is frame k − 1 (DLTdv counts from 1; our film clock
+    counts from 0, t = frame / fps).
+    """
+    table = parse_table(read_text(request.path, name=request.name), file=request.name)
+    mapping = _label_map(request, default=lambda lm: LANDMARKS.index(lm) + 1)
+    for lm, index in mapping.items():
+        if isinstance(index, bool) or not isinstance(index, int) or index < 1:
+            raise ConfigError(f"expected a DLTdv point number >= 1 for {lm!r}, found "
+                              f"{index!r}", file=request.settings_file,
+                              location=f"film.landmarks.{lm}")
+    columns = {lm: (f"pt{i}_cam{request.camera}_X", f"pt{i}_cam{request.camera}_Y")
+               for lm, i in mapping.items()}
+    xy = np.stack([np.column_stack([table.numbers(cx), table.numbers(cy)])
+                   for cx, cy in columns.values()], axis=1)
+    _pairs_complete(table, xy)
+    frame = np.arange(len(table.rows), dtype=np.int64)
+    units = _declared_units(request, None, "")
+    return PlanarPoints(request.name, frame, xy, units, y_down=False,
+                        labels={lm: f"pt{i}" for lm, i in mapping.items()})
+
+
+# --- 3-D markers (C3D, TRC) -------------------------------------------------------------------
+
+
+def _plane(request: PointsRequest) -> tuple[int, int]:
+    axes = tuple(a.lower() for a in request.plane)
+    if len(axes) != 2 or any(a not in _AXES for a in axes) or axes[0] == axes[1]:
+        raise ConfigError(f"expected two different axes of 'x', 'y', 'z' (forward, then up), "
+                          f"found {list(request.plane)}", file=request.settings_file,
+                          location="film.plane")
+    return _AXES[axes[0]], _AXES[axes[1]]
+
+
+def _from_markers(request: PointsRequest, data: Mapping[str, NDArray[np.float64]],
+                  frame: NDArray[np.int64], units: LengthUnit, fps: float | None
+                  ) -> PlanarPoints:
+    mapping = _label_map(request, default=lambda lm: lm)
+    forward, up = _plane(request)
+    columns = []
+    for lm, lab in mapping.items():
+        if not isinstance(lab, str) or lab not in data:
+            raise DataFileError(
+                f"no marker labelled {lab!r} (for landmark {lm!r}, film.landmarks); the file "
+                f"has {', '.join(sorted(data)[:12])}{', ...' if len(data) > 12 else ''}",
+                file=request.name, location="marker labels")
+        columns.append(data[lab][:, [forward, up]])
+    return PlanarPoints(request.name, frame, np.stack(columns, axis=1), units, y_down=False,
+                        fps=fps, labels={k: str(v) for k, v in mapping.items()})
+
+
+def _read_c3d(request: PointsRequest) -> PlanarPoints:
+    data, meta = read_c3d_markers(request.path, name=request.name)
+    units = _declared_units(request, _unit(meta["units"], file=request.name,
+                                           location="POINT:UNITS"), "POINT:UNITS")
+    frame = meta["first_frame"] + np.arange(meta["frame_count"], dtype=np.int64)
+    return _from_markers(request, data, frame, units, meta["rate_hz"])
+
+
+def _read_trc(request: PointsRequest) -> PlanarPoints:
+    data, meta = read_trc(request.path, name=request.name)
+    units = _declared_units(request, _unit(meta["units"], file=request.name,
+                                           location="Units"), "Units")
+    frame = _consecutive_frames(meta["frame"].astype(np.float64), file=request.name,
+                                lines=None)
+    return _from_markers(request, data, frame, units, meta["rate_hz"])
+
+
+# --- Kinovea ----------------------------------------------------------------------------------
+
+
+def _read_kinovea(request: PointsRequest) -> PlanarPoints:
+    is_xml = request.path.suffix.lower() == ".xml"
+    reader = read_kinovea_xml if is_xml else read_kinovea_text
+    data, meta = reader(request.path, name=request.name)
+    found = _unit(meta["units"], file=request.name, location="Coords header") \
+        if meta.get("units") else None
+    units = _declared_units(request, found, "Coords header")
+    if request.fps is None:
+        raise ConfigError("required key is missing (Kinovea exports carry times, not frames)",
+                          file=request.settings_file, location="film.fps")
+    mapping = _label_map(request, default=lambda lm: lm)
+    tracks = {}
+    for lm, lab in mapping.items():
+        if not isinstance(lab, str) or lab not in data:
+            raise DataFileError(f"no track labelled {lab!r} (for landmark {lm!r}, "
+                                f"film.landmarks); the file has {', '.join(data)}",
+                                file=request.name, location="track labels")
+        samples = data[lab]
+        exact = samples[:, 0] * request.fps
+        frames = np.round(exact).astype(np.int64)
+        if np.any(np.diff(frames) <= 0):
+            i = int(np.flatnonzero(np.diff(frames) <= 0)[0]) + 1
+            raise DataFileError(
+                f"track {lab!r}: sample {i + 1} at {samples[i, 0]:.3f} s falls on frame "
+                f"{frames[i]} again at film.fps = {request.fps:g} (timestamps rounded or "
+                f"repeated; export at full precision or check film.fps)",
+                file=request.name, location=f"track {lab!r}, sample {i + 1}")
+        if np.any(np.abs(exact - frames) > 0.25):
+            i = int(np.flatnonzero(np.abs(exact - frames) > 0.25)[0])
+            raise DataFileError(f"track {lab!r}: time {samples[i, 0]:.4f} s is not on the "
+                                f"frame grid of film.fps = {request.fps:g}",
+                                file=request.name, location=f"track {lab!r}, sample {i + 1}")
+        tracks[lm] = (frames, samples[:, 1:])
+    first = min(int(f[0]) for f, _ in tracks.values())
+    last = max(int(f[-1]) for f, _ in tracks.values())
+    frame = np.arange(first, last + 1, dtype=np.int64)
+    xy = np.full((len(frame), len(LANDMARKS), 2), np.nan)
+    for k, lm in enumerate(LANDMARKS):
+        frames, values = tracks[lm]
+        xy[frames - first, k, :] = values
+    # Kinovea writes y down in pixels and y up once a coordinate system is calibrated.
+    return PlanarPoints(request.name, frame, xy, units, y_down=units is LengthUnit.PX,
+                        labels={k: str(v) for k, v in mapping.items()})
+
+
+#: ``film.points_format`` → reader.
+POINTS_READERS: dict[PointsFormat, Callable[[PointsRequest], PlanarPoints]] = {
+    PointsFormat.WIDE_CSV: read_wide_csv,
+    PointsFormat.DLTDV: read_dltdv,
+    PointsFormat.C3D: _read_c3d,
+    PointsFormat.TRC: _read_trc,
+    PointsFormat.KINOVEA: _read_kinovea,
+}
+
+
+def read_points(points_format: PointsFormat, request: PointsRequest) -> PlanarPoints:
+    """Read the points file with the reader registered for ``points_format``."""
+    points = POINTS_READERS[points_format](request)
+    if points.units is LengthUnit.PX and points_format in (PointsFormat.C3D, PointsFormat.TRC):
+        raise DataFileError("3-D markers in pixels cannot be calibrated", file=request.name)
+    return points

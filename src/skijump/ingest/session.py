@@ -1,0 +1,477 @@
+"""``read_session``: a session folder (SESSION_FORMAT.md, format 1) → one :class:`Session`.
+
+Order of work: ``session.toml`` is read and checked completely first (types,
+units, ranges, defaults, unknown keys), then the data files it names, then the
+checks across files (rates, frame counts, the take-off window, gaps). The
+first problem found is raised as one :class:`~skijump.errors.SessionError`
+naming the file and the key or row. Nothing in the folder is written.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import re
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from skijump.core.body import LANDMARKS, POSTURE_KEYS
+from skijump.core.records import (
+    FilmPoints,
+    FilterSettings,
+    LiftDragTable,
+    Session,
+    SyncSettings,
+    VideoSource,
+)
+from skijump.core.settings import (
+    MISSING,
+    TableReader,
+    check_stage_count,
+    parse_aerodynamics,
+    parse_athlete,
+    parse_hill,
+    parse_optimize,
+)
+from skijump.errors import ConfigError, DataFileError, FitError, SessionError
+from skijump.ingest._text import parse_table, read_text
+from skijump.ingest.calibration import (
+    Calibration,
+    homography_calibration,
+    read_control_points,
+    scale_calibration,
+)
+from skijump.ingest.film import FilmEvents, to_film_points
+from skijump.ingest.force import ForceRequest, LogFormat, read_force_log
+from skijump.ingest.points import (
+    LengthUnit,
+    PlanarPoints,
+    PointsFormat,
+    PointsRequest,
+    read_points,
+)
+from skijump.ingest.video import probe_video
+
+__all__ = ["SESSION_FILE", "FORMAT_VERSION", "SyncMethod", "read_session",
+           "read_session_toml", "SessionSettings"]
+
+#: The settings file of a session folder.
+SESSION_FILE = "session.toml"
+#: The session format this reader implements.
+FORMAT_VERSION = 1
+#: Relative disagreement tolerated between two frame rates.
+_RATE_TOLERANCE = 1e-3
+#: Columns of ``wind_tunnel.csv``: a posture in degrees and its K.
+LIFT_DRAG_COLUMNS = tuple(f"{k}_deg" for k in POSTURE_KEYS) + ("lift_drag_ratio",)
+
+_TOML_POSITION = re.compile(r"\(at line (\d+), column (\d+)\)")
+
+
+class SyncMethod(StrEnum):
+    """``sync.method``: how the force-plate time of film frame 0 is found."""
+
+    OFFSET = "offset"  # sync.film_offset_s, given
+    TAKEOFF_END = "takeoff-end"  # film.takeoff_end_frame aligned with the force drop (fit)
+
+
+@dataclass(frozen=True)
+class CalibrationSpec:
+    """``[film.calibration]``: a control-point file, or a scale and origin."""
+
+    file: str | None = None
+    metres_per_px: float | None = None
+    origin_px: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class SessionSettings:
+    """Everything ``session.toml`` says, checked, before any data file is opened."""
+
+    session_id: str
+    athlete: Any
+    hill: Any
+    aerodynamics: Any
+    optimize: Any
+    points_format: PointsFormat
+    points: PointsRequest
+    video: str | None
+    calibration: CalibrationSpec | None
+    events: FilmEvents
+    log_format: LogFormat
+    force: ForceRequest
+    sync: SyncSettings
+    filter: FilterSettings
+
+
+def _load_toml(path: Path, label: str) -> dict[str, Any]:
+    if not path.is_file():
+        raise DataFileError(f"required file is missing (a session folder needs "
+                            f"{SESSION_FILE})", file=label)
+    text = read_text(path, name=label)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        found = _TOML_POSITION.search(str(error))
+        message = _TOML_POSITION.sub("", str(error)).strip()
+        raise ConfigError(f"not valid TOML: {message}", file=label,
+                          location=f"line {found.group(1)}" if found else None) from None
+
+
+def _optional_string(reader: TableReader, name: str) -> str | None:
+    return reader.string(name) if reader.has(name) else None
+
+
+def _file_name(reader: TableReader, name: str, *, required: bool = True) -> str | None:
+    if not required and not reader.has(name):
+        reader.raw(name, None)
+        return None
+    value = reader.string(name)
+    if not value.strip():
+        raise reader.error(name, "expected a file name, found an empty string")
+    return value
+
+
+def _frame(reader: TableReader, name: str) -> int | None:
+    return reader.integer(name) if reader.has(name) else _skip(reader, name)
+
+
+def _skip(reader: TableReader, name: str) -> None:
+    reader.raw(name, None)
+    return None
+
+
+def _parse_landmarks(film: TableReader) -> dict[str, str | int] | None:
+    """``[film.landmarks]``: our landmark name → the file's label or DLTdv point number."""
+    raw = film.raw("landmarks", None)
+    if raw is None:
+        return None
+    reader = film.table("landmarks")
+    assert reader is not None and isinstance(raw, Mapping)
+    for name in sorted(set(raw) - set(LANDMARKS)):
+        raise reader.error(name, f"unknown landmark (expected some of: {', '.join(LANDMARKS)})")
+    mapping: dict[str, str | int] = {}
+    for name in LANDMARKS:
+        if reader.has(name):
+            value = reader.raw(name)
+            if isinstance(value, bool) or not isinstance(value, str | int):
+                raise reader.error(name, "expected a marker label (string) or a DLTdv point "
+                                         f"number (integer), found {value!r}")
+            mapping[name] = value
+    reader.finish()
+    return mapping
+
+
+def _parse_calibration(reader: TableReader | None) -> CalibrationSpec | None:
+    if reader is None:
+        return None
+    if reader.has("file"):
+        for other in ("metres_per_px", "origin_px"):
+            if reader.has(other):
+                raise reader.error(other, "give either file (control points) or "
+                                          "metres_per_px with origin_px, not both")
+        spec = CalibrationSpec(file=_file_name(reader, "file"))
+    elif reader.has("metres_per_px") or reader.has("origin_px"):
+        scale = reader.number("metres_per_px", positive=True)
+        origin = reader.numbers("origin_px", length=2)
+        spec = CalibrationSpec(metres_per_px=scale, origin_px=(origin[0], origin[1]))
+    else:
+        raise reader.error("file", "required key is missing (give file = control points, or "
+                                   "metres_per_px and origin_px)")
+    reader.finish()
+    return spec
+
+
+def _parse_film(film: TableReader, *, root: Path, label: str
+                ) -> tuple[PointsFormat, PointsRequest, str | None, CalibrationSpec | None,
+                           FilmEvents]:
+    points_name = _file_name(film, "points")
+    assert points_name is not None
+    points_format = film.choice("points_format", PointsFormat, PointsFormat.WIDE_CSV)
+    carries_rate = points_format in (PointsFormat.C3D, PointsFormat.TRC)
+    fps = film.number("fps", positive=True) if film.has("fps") or not carries_rate else \
+        _skip(film, "fps")
+    units = film.choice("units", LengthUnit) if film.has("units") else _skip(film, "units")
+    plane_raw = film.raw("plane", ["x", "z"])
+    if not isinstance(plane_raw, list) or len(plane_raw) != 2 or \
+            not all(isinstance(a, str) for a in plane_raw):
+        raise film.error("plane", f"expected two axis names like [\"x\", \"z\"] (forward, "
+                                  f"then up), found {plane_raw!r}")
+    camera = film.integer("camera", 1, minimum=1)
+    video = _file_name(film, "video", required=False)
+    events = FilmEvents(_frame(film, "takeoff_start_frame"), _frame(film, "takeoff_end_frame"))
+    if events.takeoff_start_frame is not None and events.takeoff_end_frame is not None and \
+            events.takeoff_end_frame <= events.takeoff_start_frame:
+        raise film.error("takeoff_end_frame", f"expected a frame after takeoff_start_frame = "
+                                              f"{events.takeoff_start_frame}, found "
+                                              f"{events.takeoff_end_frame}")
+    calibration = _parse_calibration(film.table("calibration", required=False))
+    landmarks = _parse_landmarks(film)
+    film.finish()
+    if units is LengthUnit.PX and calibration is None:
+        raise film.error("calibration", "required table is missing: units = 'px' need "
+                                        "[film.calibration] (file, or metres_per_px and "
+                                        "origin_px)")
+    if units is not None and units is not LengthUnit.PX and calibration is not None:
+        raise film.error("calibration", f"not used: the points are in {units.value!r}, "
+                                        f"not pixels")
+    request = PointsRequest(path=root / points_name, name=str(root / points_name), fps=fps,
+                            units=units, landmarks=landmarks,
+                            plane=(plane_raw[0], plane_raw[1]), camera=camera,
+                            settings_file=label)
+    return points_format, request, video, calibration, events
+
+
+def _parse_force(reader: TableReader, *, root: Path, label: str
+                 ) -> tuple[LogFormat, ForceRequest]:
+    log_name = _file_name(reader, "log")
+    assert log_name is not None
+    log_format = reader.choice("log_format", LogFormat, LogFormat.CSV)
+    if log_format is LogFormat.CSV:
+        rate = reader.number("rate_hz", positive=True) if reader.has("rate_hz") else \
+            _skip(reader, "rate_hz")
+    elif reader.has("rate_hz"):
+        raise reader.error("rate_hz", f"only for log_format = 'csv': a {log_format.value} "
+                                      f"file carries its own rate")
+    else:
+        rate = None
+    default_normal = "Fz" if log_format is LogFormat.C3D else None
+    normal = reader.string("normal_column", default_normal or MISSING)
+    tangential = _optional_string(reader, "tangential_column")
+    if log_format is LogFormat.C3D:
+        platform = reader.integer("platform", 0, minimum=0)
+    elif reader.has("platform"):
+        raise reader.error("platform", "only for log_format = 'c3d'")
+    else:
+        platform = 0
+    threshold = reader.number("threshold_n", 50.0, minimum=0.0)
+    saturation = reader.number("saturation_n", positive=True) if reader.has("saturation_n") \
+        else _skip(reader, "saturation_n")
+    reader.finish()
+    return log_format, ForceRequest(
+        path=root / log_name, name=str(root / log_name), normal_column=normal,
+        tangential_column=tangential, rate_hz=rate, platform=platform, threshold_n=threshold,
+        saturation_n=saturation, settings_file=label)
+
+
+def _parse_sync(reader: TableReader | None, events: FilmEvents) -> SyncSettings:
+    if reader is None:
+        return SyncSettings()
+    method = reader.choice("method", SyncMethod, SyncMethod.OFFSET)
+    if method is SyncMethod.TAKEOFF_END:
+        if reader.has("film_offset_s"):
+            raise reader.error("film_offset_s", "give either film_offset_s or "
+                                                "method = 'takeoff-end', not both")
+        if events.takeoff_end_frame is None:
+            raise reader.error("method", "'takeoff-end' needs film.takeoff_end_frame, "
+                                         "which is not set")
+        sync = SyncSettings(film_offset_s=None, method=method.value)
+    else:
+        sync = SyncSettings(film_offset_s=reader.number("film_offset_s", 0.0),
+                            method=method.value)
+    reader.finish()
+    return sync
+
+
+def _parse_filter(reader: TableReader | None, fps: float | None) -> FilterSettings:
+    if reader is None:
+        return FilterSettings()
+    value = reader.raw("cutoff_hz", "auto")
+    cutoff = None if value == "auto" else reader.number("cutoff_hz", positive=True)
+    if cutoff is not None and fps is not None and cutoff >= fps / 2:
+        raise reader.error("cutoff_hz", f"expected a cut-off below the Nyquist frequency "
+                                        f"film.fps / 2 = {fps / 2:g} Hz, found {cutoff:g}")
+    settings = FilterSettings(cutoff_hz=cutoff, order=reader.integer("order", 2, minimum=1),
+                              max_gap_frames=reader.integer("max_gap_frames", 5, minimum=0))
+    reader.finish()
+    return settings
+
+
+def read_session_toml(root: Path) -> SessionSettings:
+    """Read and check ``session.toml`` alone (no data file is opened)."""
+    path = root / SESSION_FILE
+    label = str(path)
+    top = TableReader(_load_toml(path, label), file=label)
+    version = top.raw("format")
+    if isinstance(version, bool) or version != FORMAT_VERSION:
+        raise top.error("format", f"expected {FORMAT_VERSION} (this reader's session format), "
+                                  f"found {version!r}")
+    session_id = top.string("session_id", root.resolve().name)
+    if not session_id.strip():
+        raise top.error("session_id", "expected a non-empty string")
+    date = top.raw("date", None)
+    if date is not None and not isinstance(date, _dt.date):
+        raise top.error("date", f"expected a TOML date like 1990-02-14, found {date!r}")
+    athlete_table = top.table("athlete")
+    assert athlete_table is not None
+    athlete = parse_athlete(athlete_table)
+    hill = parse_hill(top.table("hill", required=False))
+    film_table = top.table("film")
+    assert film_table is not None
+    points_format, points, video, calibration, events = _parse_film(film_table, root=root,
+                                                                    label=label)
+    force_table = top.table("force_plate")
+    assert force_table is not None
+    log_format, force = _parse_force(force_table, root=root, label=label)
+    sync = _parse_sync(top.table("sync", required=False), events)
+    filter_settings = _parse_filter(top.table("filter", required=False), points.fps)
+    aero_table = top.table("aerodynamics")
+    assert aero_table is not None
+    aerodynamics = parse_aerodynamics(aero_table)
+    optimize = parse_optimize(top.table("optimize", required=False), file=label)
+    top.finish()
+    check_stage_count(aerodynamics, optimize, file=label)
+    return SessionSettings(session_id=session_id, athlete=athlete, hill=hill,
+                           aerodynamics=aerodynamics, optimize=optimize,
+                           points_format=points_format, points=points, video=video,
+                           calibration=calibration, events=events, log_format=log_format,
+                           force=force, sync=sync, filter=filter_settings)
+
+
+def _calibrate(spec: CalibrationSpec | None, points: PlanarPoints, root: Path
+               ) -> Calibration | None:
+    if points.units is not LengthUnit.PX:
+        return None
+    if spec is None:  # units came from the file itself, e.g. a Kinovea export in px
+        raise ConfigError("required table is missing: the points are in pixels and need "
+                          "[film.calibration]", file=str(root / SESSION_FILE),
+                          location="film.calibration")
+    if spec.file is not None:
+        return homography_calibration(read_control_points(root / spec.file,
+                                                          name=str(root / spec.file)))
+    assert spec.metres_per_px is not None and spec.origin_px is not None
+    return scale_calibration(spec.metres_per_px, spec.origin_px, y_down=points.y_down)
+
+
+def _check_rates(settings: SessionSettings, points: PlanarPoints) -> float:
+    """The film rate: session.toml's, the file's, or both when they agree."""
+    declared, carried = settings.points.fps, points.fps
+    if declared is not None and carried is not None and \
+            abs(declared - carried) > _RATE_TOLERANCE * carried:
+        raise ConfigError(f"says {declared:g} fps but {points.source} was recorded at "
+                          f"{carried:g} Hz", file=settings.points.settings_file,
+                          location="film.fps")
+    fps = declared if declared is not None else carried
+    assert fps is not None
+    return fps
+
+
+def _check_video(video: VideoSource, film: FilmPoints, *, name: str) -> None:
+    if abs(video.fps - film.fps) > _RATE_TOLERANCE * film.fps:
+        raise DataFileError(f"runs at {video.fps:g} fps but film.fps is {film.fps:g}",
+                            file=name, location="frame rate")
+    last = int(film.frame[-1])
+    if video.frame_count != last + 1:
+        raise DataFileError(f"has {video.frame_count} frames but the points file "
+                            f"{film.source.name} runs to frame {last} ({last + 1} frames)",
+                            file=name, location="frame count")
+
+
+def _check_events(events: FilmEvents, film: FilmPoints, toml: str) -> None:
+    first, last = int(film.frame[0]), int(film.frame[-1])
+    for key in ("takeoff_start_frame", "takeoff_end_frame"):
+        value = getattr(events, key)
+        if value is not None and not first <= value <= last:
+            raise ConfigError(f"expected a frame of the film ({first}..{last}), found {value}",
+                              file=toml, location=f"film.{key}")
+
+
+def _check_gaps(film: FilmPoints, max_gap_frames: int, name: str) -> None:
+    """Every landmark digitised somewhere, and no inner gap longer than the filter bridges."""
+    missing = np.isnan(film.position_m[..., 0])
+    for k, landmark in enumerate(LANDMARKS):
+        present = np.flatnonzero(~missing[:, k])
+        if present.size == 0:
+            raise DataFileError("landmark is never digitised (every cell empty)", file=name,
+                                location=f"landmark {landmark!r}")
+        jumps = np.diff(present) - 1
+        longest = int(np.argmax(jumps)) if jumps.size else 0
+        if jumps.size and jumps[longest] > max_gap_frames:
+            start, length = int(film.frame[present[longest] + 1]), int(jumps[longest])
+            raise FitError(f"a gap of {length} frames ({start}..{start + length - 1})"
+                           f" is longer than filter.max_gap_frames = {max_gap_frames}",
+                           file=name, location=f"landmark {landmark!r}")
+
+
+def _read_lift_drag_table(root: Path, name: str) -> LiftDragTable:
+    label = str(root / name)
+    table = parse_table(read_text(root / name, name=label), file=label,
+                        header_contains=LIFT_DRAG_COLUMNS)
+    values = [table.numbers(c, allow_missing=False) for c in LIFT_DRAG_COLUMNS]
+    ratio = values[-1]
+    if np.any(ratio < 0):
+        i = int(np.flatnonzero(ratio < 0)[0])
+        raise DataFileError(f"expected K >= 0, found {ratio[i]:g}", file=label,
+                            location=f"line {table.lines[i]}, column 'lift_drag_ratio'")
+    return LiftDragTable(source=root / name, posture_rad=np.radians(np.column_stack(values[:4])),
+                         lift_drag_ratio=ratio)
+
+
+def read_session(path: str | Path) -> Session:
+    """Read a session folder into one validated, immutable :class:`Session`.
+
+    Parameters
+    ----------
+    path
+        The session folder (or its ``session.toml``).
+
+    Returns
+    -------
+    Session
+        Film points in metres in the table frame (x along the table in the
+        direction of travel, y up; origin at the calibration's world origin),
+        the force log in N (normal positive when loaded), settings in SI, and
+        a lazy handle on the video.
+
+    Raises
+    ------
+    SessionError
+        The first problem found, naming the file and the key or row (a
+        :class:`ConfigError`, :class:`DataFileError`, :class:`CalibrationError`
+        or :class:`FitError`). Nothing in the folder is written.
+    """
+    root = Path(path)
+    if root.name == SESSION_FILE and root.is_file():
+        root = root.parent
+    if not root.is_dir():
+        raise SessionError("expected a session folder, found "
+                           + ("a file" if root.exists() else "nothing"), file=str(root))
+    settings = read_session_toml(root)
+    toml = str(root / SESSION_FILE)
+    planar = read_points(settings.points_format, settings.points)
+    if len(planar.frame) < 2:
+        raise DataFileError(f"expected at least 2 frames, found {len(planar.frame)}",
+                            file=settings.points.name, location="rows")
+    fps = _check_rates(settings, planar)
+    if planar.units is not LengthUnit.PX and settings.calibration is not None:
+        raise ConfigError(f"not used: {planar.source} is in {planar.units.value!r}, not "
+                          f"pixels", file=toml, location="film.calibration")
+    calibration = _calibrate(settings.calibration, planar, root)
+    video = probe_video(root / settings.video, name=str(root / settings.video)) \
+        if settings.video else None
+    film = to_film_points(planar, path=settings.points.path, fps=fps, calibration=calibration,
+                          inclination_rad=settings.hill.table_inclination_rad,
+                          events=settings.events,
+                          image_height_px=None if video is None else video.height_px)
+    if video is not None:
+        _check_video(video, film, name=str(root / settings.video))
+    _check_events(settings.events, film, toml)
+    _check_gaps(film, settings.filter.max_gap_frames, settings.points.name)
+    if settings.filter.cutoff_hz is not None and settings.filter.cutoff_hz >= fps / 2:
+        raise ConfigError(f"expected a cut-off below the Nyquist frequency {fps / 2:g} Hz, "
+                          f"found {settings.filter.cutoff_hz:g}", file=toml,
+                          location="filter.cutoff_hz")
+    force = read_force_log(settings.log_format, settings.force)
+    table = None
+    if settings.aerodynamics.lift_drag_table is not None:
+        table = _read_lift_drag_table(root, settings.aerodynamics.lift_drag_table)
+    return Session(session_id=settings.session_id, root=root, athlete=settings.athlete,
+                   hill=settings.hill, film=film, force=force,
+                   aerodynamics=settings.aerodynamics, optimize=settings.optimize,
+                   sync=settings.sync, filter=settings.filter, video=video,
+                   lift_drag_table=table)
+
