@@ -1,0 +1,286 @@
+"""``recording.rrd``: the Rerun recording of a jump, filmed vs optimal.
+
+Entity paths (every one under a view of the default blueprint):
+
+==============================================  =============================================
+``film/video``                                  the film frame (JPEG) at each film frame
+``film/filmed/bones``, ``film/filmed/joints``   the digitised stick figure, image pixels
+``film/optimal/bones``, ``film/optimal/joints`` the optimal figure on the filmed ankle and ski
+``film/legend``                                 which colour is which
+``posture/filmed/…``, ``posture/optimal/…``     both postures alone, in metres (ski frame)
+``curves/velocity/{filmed,optimal}/{v1,v2,v}``  centre-of-mass velocity [m/s]
+``curves/posture/{filmed,optimal}/{ankle,…}``   θ2..θ5 [deg]
+``curves/force/{measured,fitted,optimal}``      normal force: plate, F(θ3, θ4) filmed, optimum [N]
+``stages``                                      one text entry per stage
+``summary``                                     the comparison at the edge (Markdown)
+==============================================  =============================================
+
+Timelines: ``takeoff_time`` (duration, 0 at take-off start) and ``frame`` (film
+frame number). The optimal curves are logged at the stages, with a marker at
+each.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import uuid
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+from numpy.typing import NDArray
+
+from skijump.core.atomic import atomic_path
+from skijump.core.body import LANDMARKS, POSTURE_KEYS
+from skijump.core.records import FitResult, Session, StagedSolution
+from skijump.errors import ConfigError
+from skijump.viz.scene import BONES, FILMED_RGB, OPTIMAL_RGB, Scene, build_scene
+from skijump.viz.summary import summary_markdown
+from skijump.viz.video import encode_jpeg, iter_frames
+
+__all__ = ["write_recording", "log_scene", "blueprint", "APPLICATION_ID"]
+
+logger = logging.getLogger(__name__)
+
+#: Rerun application id of every skijump recording (the viewer groups by it).
+APPLICATION_ID = "skijump"
+
+TAKEOFF_TIME = "takeoff_time"
+FRAME = "frame"
+
+_FILMED_LIGHT = (255, 200, 120)
+_FILMED_DARK = (190, 90, 0)
+_OPTIMAL_LIGHT = (140, 215, 255)
+_OPTIMAL_DARK = (0, 100, 190)
+_MEASURED_RGB = (160, 160, 160)
+
+_BONE_INDEX = np.array([[LANDMARKS.index(a), LANDMARKS.index(b)] for a, b in BONES])
+
+
+def _indexes(scene: Scene, rows: NDArray[np.bool_] | slice = slice(None)) -> list[rr.TimeColumn]:
+    return [rr.TimeColumn(FRAME, sequence=scene.frame[rows]),
+            rr.TimeColumn(TAKEOFF_TIME, duration=scene.takeoff_time_s[rows])]
+
+
+def _send_figure(rec: rr.RecordingStream, path: str, points: NDArray[np.float64],
+                 scene: Scene, rgb: tuple[int, int, int], *, radius: float, labels: bool,
+                 strict: bool) -> None:
+    """Joints and bones of a figure at every film frame; NaN points are left out."""
+    ok = np.all(np.isfinite(points), axis=-1)  # (n, 9)
+    bone_ok = ok[:, _BONE_INDEX[:, 0]] & ok[:, _BONE_INDEX[:, 1]]  # (n, bones)
+    strips = points[:, _BONE_INDEX, :][bone_ok]  # (k, 2, 2)
+    rec.log(f"{path}/bones", rr.LineStrips2D.from_fields(colors=[rgb], radii=[radius],
+                                                         draw_order=[30.0]),
+            static=True, strict=strict)
+    rec.send_columns(f"{path}/bones", indexes=_indexes(scene),
+                     columns=rr.LineStrips2D.columns(strips=list(strips)).partition(
+                         bone_ok.sum(axis=1)), strict=strict)
+    names = np.broadcast_to(np.array(LANDMARKS), ok.shape)[ok]
+    rec.log(f"{path}/joints", rr.Points2D.from_fields(colors=[rgb], radii=[1.6 * radius],
+                                                      show_labels=[labels], draw_order=[31.0]),
+            static=True, strict=strict)
+    columns = rr.Points2D.columns(positions=points[ok], labels=list(names) if labels else None)
+    rec.send_columns(f"{path}/joints", indexes=_indexes(scene),
+                     columns=columns.partition(ok.sum(axis=1)), strict=strict)
+
+
+def _log_video(rec: rr.RecordingStream, scene: Scene, strict: bool) -> int:
+    """The film behind the figures; returns how many frames were logged."""
+    view = scene.view
+    if view.video is None:
+        return 0
+    rows_of: dict[int, list[int]] = {}
+    for row, index in enumerate(view.video_index):
+        if index >= 0:
+            rows_of.setdefault(int(index), []).append(row)
+    blobs: list[bytes] = []
+    rows: list[int] = []
+    for index, image in iter_frames(view.video, view.video_index, scale=view.image_scale):
+        data = encode_jpeg(image)
+        for row in rows_of[index]:
+            blobs.append(data)
+            rows.append(row)
+    if not rows:
+        return 0
+    rec.log("film/video", rr.EncodedImage.from_fields(media_type="image/jpeg", draw_order=[0.0]),
+            static=True, strict=strict)
+    mask = np.zeros(scene.frame.shape[0], dtype=bool)
+    mask[rows] = True
+    order = np.argsort(rows)
+    rec.send_columns("film/video", indexes=_indexes(scene, mask),
+                     columns=rr.EncodedImage.columns(blob=[blobs[i] for i in order]),
+                     strict=strict)
+    return len(rows)
+
+
+def _legend(rec: rr.RecordingStream, path: str, at: tuple[float, float], step: float,
+            radius: float, strict: bool) -> None:
+    x, y = at
+    rec.log(path, rr.Points2D([[x, y], [x, y + step]], colors=[FILMED_RGB, OPTIMAL_RGB],
+                              radii=[radius], labels=["filmed", "optimal"], show_labels=True,
+                              draw_order=[40.0]),
+            static=True, strict=strict)
+
+
+def _series(rec: rr.RecordingStream, path: str, time_s: NDArray[np.float64],
+            values: NDArray[np.float64], *, name: str, rgb: tuple[int, int, int],
+            markers: bool, strict: bool) -> None:
+    ok = np.isfinite(values)
+    rec.log(path, rr.SeriesLines(colors=[rgb], names=[name], widths=[2.0]), static=True,
+            strict=strict)
+    if markers:
+        rec.log(path, rr.SeriesPoints(colors=[rgb], names=[name], markers=["circle"],
+                                      marker_sizes=[4.0]), static=True, strict=strict)
+    rec.send_columns(path, indexes=[rr.TimeColumn(TAKEOFF_TIME, duration=time_s[ok])],
+                     columns=rr.Scalars.columns(scalars=values[ok]), strict=strict)
+
+
+def _log_curves(rec: rr.RecordingStream, scene: Scene, strict: bool) -> None:
+    solution = scene.solution
+    t = scene.takeoff_time_s
+    filmed_v = scene.filmed_velocity_mps
+    optimal_v = solution.velocity_mps
+    velocity = {
+        "v1": (filmed_v[:, 0], optimal_v[:, 0]),
+        "v2": (filmed_v[:, 1], optimal_v[:, 1]),
+        "v": (np.hypot(filmed_v[:, 0], filmed_v[:, 1]), solution.speed_mps),
+    }
+    shades = {"v1": (_FILMED_LIGHT, _OPTIMAL_LIGHT), "v2": (_FILMED_DARK, _OPTIMAL_DARK),
+              "v": (FILMED_RGB, OPTIMAL_RGB)}
+    for key, (filmed, optimal) in velocity.items():
+        filmed_rgb, optimal_rgb = shades[key]
+        _series(rec, f"curves/velocity/filmed/{key}", t, filmed, name=f"{key} filmed",
+                rgb=filmed_rgb, markers=False, strict=strict)
+        _series(rec, f"curves/velocity/optimal/{key}", solution.time_s, optimal,
+                name=f"{key} optimal", rgb=optimal_rgb, markers=True, strict=strict)
+    joint_shades = {"ankle": 0.55, "knee": 1.0, "hip": 0.8, "neck": 0.4}
+    for i, key in enumerate(POSTURE_KEYS):
+        k = joint_shades[key]
+        _series(rec, f"curves/posture/filmed/{key}", t, np.degrees(scene.filmed_posture_rad[:, i]),
+                name=f"{key} filmed", rgb=_shade(FILMED_RGB, k), markers=False, strict=strict)
+        _series(rec, f"curves/posture/optimal/{key}", solution.time_s,
+                np.degrees(solution.posture_rad[:, i]), name=f"{key} optimal",
+                rgb=_shade(OPTIMAL_RGB, k), markers=True, strict=strict)
+    _series(rec, "curves/force/measured", scene.measured_force_time_s, scene.measured_force_n,
+            name="normal force, plate", rgb=_MEASURED_RGB, markers=False, strict=strict)
+    _series(rec, "curves/force/fitted", t, scene.fitted_force_n,
+            name="F(θ3, θ4) along the filmed path", rgb=FILMED_RGB, markers=False,
+            strict=strict)
+    _series(rec, "curves/force/optimal", solution.time_s, solution.force_n,
+            name="F at the optimum", rgb=OPTIMAL_RGB, markers=True, strict=strict)
+
+
+def _shade(rgb: tuple[int, int, int], k: float) -> tuple[int, int, int]:
+    """``rgb`` darkened to the fraction ``k``."""
+    r, g, b = rgb
+    return int(r * k), int(g * k), int(b * k)
+
+
+def _log_stages(rec: rr.RecordingStream, scene: Scene, strict: bool) -> None:
+    solution = scene.solution
+    for j, time_s in enumerate(solution.time_s):
+        posture = ", ".join(f"{key} {np.degrees(solution.posture_rad[j, i]):.1f}°"
+                            for i, key in enumerate(POSTURE_KEYS))
+        ratio = "" if j == 0 else f", K {solution.lift_drag_ratio[j]:.3f}"
+        rec.set_time(TAKEOFF_TIME, duration=float(time_s))
+        rec.log("stages", rr.TextLog(f"stage {j}: v {solution.speed_mps[j]:.2f} m/s{ratio}; "
+                                     f"{posture}", level="INFO"), strict=strict)
+    rec.reset_time()
+
+
+def blueprint(scene: Scene) -> rrb.Blueprint:
+    """The default layout: film and metres views on top, the curves below, summary at the side."""
+    width, height = scene.view.size_px
+    return rrb.Blueprint(
+        rrb.Vertical(
+            rrb.Horizontal(
+                rrb.Spatial2DView(origin="/film", name="Film: filmed (orange) vs optimal (blue)",
+                                  visual_bounds=rrb.VisualBounds2D(x_range=[0, width],
+                                                                   y_range=[0, height])),
+                rrb.Spatial2DView(origin="/posture", name="Postures in metres (ski frame)"),
+                rrb.TextDocumentView(origin="/summary", name="Summary"),
+                column_shares=[5, 3, 2],
+            ),
+            rrb.Horizontal(
+                # v2 is a tenth of v1: on one axis it would lie flat on zero.
+                rrb.TimeSeriesView(origin="/curves/velocity", name="Speed v and v1 [m/s]",
+                                   contents=["+ /curves/velocity/*/v", "+ /curves/velocity/*/v1"]),
+                rrb.TimeSeriesView(origin="/curves/velocity", name="v2, off the table [m/s]",
+                                   contents="+ /curves/velocity/*/v2"),
+                rrb.TimeSeriesView(origin="/curves/posture", name="Posture [deg]"),
+                rrb.TimeSeriesView(origin="/curves/force", name="Normal force [N]"),
+            ),
+            row_shares=[3, 2],
+        ),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed", timeline=TAKEOFF_TIME),
+    )
+
+
+def log_scene(rec: rr.RecordingStream, scene: Scene, *, strict: bool = False) -> int:
+    """Log everything of ``scene`` to ``rec``; returns the number of film frames with an image."""
+    frames = _log_video(rec, scene, strict)
+    width, height = scene.view.size_px
+    radius = max(1.5, 0.004 * max(width, height))
+    _send_figure(rec, "film/filmed", scene.filmed_px, scene, FILMED_RGB, radius=radius,
+                 labels=True, strict=strict)
+    _send_figure(rec, "film/optimal", scene.optimal_px, scene, OPTIMAL_RGB, radius=radius,
+                 labels=False, strict=strict)
+    _legend(rec, "film/legend", (0.04 * width, 0.05 * height), 0.05 * height, 2.5 * radius,
+            strict)
+    flip = np.array([1.0, -1.0])  # the viewer's 2-D y points down; the body frame's up
+    _send_figure(rec, "posture/filmed", scene.filmed_body_m * flip, scene, FILMED_RGB,
+                 radius=0.012, labels=False, strict=strict)
+    _send_figure(rec, "posture/optimal", scene.optimal_body_m * flip, scene, OPTIMAL_RGB,
+                 radius=0.012, labels=False, strict=strict)
+    _legend(rec, "posture/legend", (-0.9, -1.9), 0.12, 0.03, strict)
+    _log_curves(rec, scene, strict)
+    _log_stages(rec, scene, strict)
+    rec.log("summary", rr.TextDocument(summary_markdown(scene), media_type="text/markdown"),
+            static=True, strict=strict)
+    return frames
+
+
+def write_recording(path: str | Path, session: Session, fit: FitResult,
+                    solution: StagedSolution, *, strict: bool = False) -> None:
+    """Write the Rerun recording of one jump, whole or not at all.
+
+    Parameters
+    ----------
+    path
+        The ``.rrd`` file to write (``recording.rrd`` in a run's folder).
+    session, fit, solution
+        The three stage records of the jump.
+    strict
+        Raise on data Rerun rejects instead of warning (tests use it).
+
+    Raises
+    ------
+    ConfigError
+        When ``RERUN=off`` in the environment would silently leave an empty file.
+
+    Notes
+    -----
+    Nothing opens a viewer; ``skijump replay`` does that on request. The file is
+    written to a temporary name and renamed once the stream is closed (Rerun
+    writes the footer on disconnect).
+    """
+    path = Path(path)
+    rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()),
+                             send_properties=False)
+    if not rec.is_enabled():
+        raise ConfigError(f"RERUN={os.environ.get('RERUN', '')} in the environment disables "
+                          "Rerun logging; unset RERUN to write the recording",
+                          file=path, location="environment RERUN")
+    scene = build_scene(session, fit, solution)
+    with atomic_path(path) as tmp:
+        rec.save(tmp, default_blueprint=blueprint(scene))
+        try:
+            rec.send_recording_name(f"{session.session_id}: filmed vs optimal")
+            log_scene(rec, scene, strict=strict)
+        finally:
+            rec.disconnect()
+    logger.info("wrote %s", path)

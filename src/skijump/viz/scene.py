@@ -1,0 +1,263 @@
+"""What the replay shows, computed once from the three stage records.
+
+:func:`build_scene` turns a :class:`~skijump.core.records.Session`, its
+:class:`~skijump.core.records.FitResult` and the
+:class:`~skijump.core.records.StagedSolution` into a :class:`Scene`: both stick
+figures in the film view's pixels and in metres, the curves, and the summary
+numbers. The recording and the still both draw from it, so they agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump.core.body import LANDMARKS, POSTURE_KEYS, joint_positions
+from skijump.core.records import FitResult, Session, StagedSolution, VideoSource
+from skijump.viz.motion import (
+    apply_homography,
+    fit_homography,
+    fit_view_mapping,
+    force_along_path,
+    rotate,
+    staged_posture_at,
+)
+
+__all__ = ["BONES", "FILMED_RGB", "OPTIMAL_RGB", "FilmView", "Scene", "build_scene"]
+
+#: Segments of the stick figure, as pairs of :data:`~skijump.core.body.LANDMARKS`.
+BONES: tuple[tuple[str, str], ...] = (
+    ("ski_tail", "ski_tip"),
+    ("ankle", "knee"),
+    ("knee", "hip"),
+    ("hip", "shoulder"),
+    ("shoulder", "head"),
+    ("shoulder", "elbow"),
+    ("elbow", "wrist"),
+)
+
+#: Colours of the two figures everywhere (RGB): orange and sky blue, apart for
+#: colour-blind readers and unlike anything in the viewer's own interface.
+FILMED_RGB: tuple[int, int, int] = (255, 140, 0)
+OPTIMAL_RGB: tuple[int, int, int] = (0, 170, 255)
+
+#: Film frames wider or taller than this are scaled down for the recording [px].
+MAX_IMAGE_SIDE_PX = 1280
+
+_MODEL_JOINTS = ("ankle", "knee", "hip", "shoulder", "head", "elbow", "wrist")
+
+
+@dataclass(frozen=True)
+class FilmView:
+    """How the film view's pixels relate to the table frame and the video.
+
+    Attributes
+    ----------
+    table_to_view
+        3×3 homography from table-frame metres to view pixels (y down).
+    size_px
+        ``(width, height)`` of the view [px].
+    image_scale
+        View pixels per film-image pixel [-] (below 1 when a large film is
+        scaled down).
+    video
+        The film, when its frames can sit behind the figures.
+    video_index
+        Video frame index at each film frame, -1 where the video has none,
+        shape ``(n,)``.
+    """
+
+    table_to_view: NDArray[np.float64]
+    size_px: tuple[int, int]
+    image_scale: float
+    video: VideoSource | None
+    video_index: NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything the replay draws, one row per film frame.
+
+    Points are in :data:`~skijump.core.body.LANDMARKS` order, shape ``(n, 9, 2)``;
+    NaN where a point is unknown. ``*_px`` are film-view pixels (y down);
+    ``*_body_m`` are metres in the ski's frame with the ankle at the origin (y up).
+    Times on ``takeoff_time_s`` are 0 at take-off start.
+    """
+
+    session_id: str
+    frame: NDArray[np.int64]
+    film_time_s: NDArray[np.float64]
+    takeoff_time_s: NDArray[np.float64]
+    takeoff_duration_s: float
+    view: FilmView
+    filmed_px: NDArray[np.float64]
+    optimal_px: NDArray[np.float64]
+    filmed_body_m: NDArray[np.float64]
+    optimal_body_m: NDArray[np.float64]
+    filmed_posture_rad: NDArray[np.float64]
+    optimal_posture_rad: NDArray[np.float64]
+    filmed_velocity_mps: NDArray[np.float64]
+    fitted_force_n: NDArray[np.float64]
+    measured_force_time_s: NDArray[np.float64]
+    measured_force_n: NDArray[np.float64]
+    solution: StagedSolution
+    edge_index: int
+    filmed_final_velocity_mps: NDArray[np.float64]
+    filmed_final_posture_rad: NDArray[np.float64]
+
+
+def _model_figure(posture_rad: NDArray[np.float64], fit: FitResult, *, ankle_m: NDArray[np.float64],
+                  ski_direction_rad: NDArray[np.float64],
+                  ski_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Landmarks of the model chain (ski points given), shape ``(n, 9, 2)``."""
+    joints = joint_positions(posture_rad, fit.segments, ankle_m=ankle_m,
+                             ski_direction_rad=ski_direction_rad)
+    out = np.full(posture_rad.shape[:-1] + (len(LANDMARKS), 2), np.nan)
+    for name in _MODEL_JOINTS:
+        out[..., LANDMARKS.index(name), :] = joints[name]
+    out[..., LANDMARKS.index("ski_tip"), :] = ski_m[..., 0, :]
+    out[..., LANDMARKS.index("ski_tail"), :] = ski_m[..., 1, :]
+    return out
+
+
+def _ski_direction(points_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    d = points_m[..., LANDMARKS.index("ski_tip"), :] - points_m[..., LANDMARKS.index("ski_tail"), :]
+    return np.arctan2(d[..., 1], d[..., 0])
+
+
+def _ski_in_body_frame(points_m: NDArray[np.float64], ski_direction_rad: NDArray[np.float64],
+                       ski_length_m: float) -> NDArray[np.float64]:
+    """Ski tip and tail relative to the ankle in the ski's frame, median over frames, (2, 2)."""
+    ankle = points_m[:, LANDMARKS.index("ankle"), :]
+    ends = points_m[:, [LANDMARKS.index("ski_tip"), LANDMARKS.index("ski_tail")], :]
+    local = rotate(ends - ankle[:, np.newaxis, :], -ski_direction_rad[:, np.newaxis])
+    ok = np.all(np.isfinite(local), axis=(1, 2))
+    if not np.any(ok):
+        half = 0.5 * ski_length_m
+        return np.array([[half, 0.0], [-half, 0.0]])
+    return np.median(local[ok], axis=0)
+
+
+def _film_view(session: Session, fit: FitResult, figures_m: NDArray[np.float64]) -> tuple[
+        FilmView, NDArray[np.float64] | None]:
+    """The film view and the filmed points in its pixels (None: map metres instead)."""
+    film = session.film
+    n = fit.kinematics.frame.shape[0]
+    rows = np.searchsorted(film.frame, fit.kinematics.frame).clip(0, film.frame.shape[0] - 1)
+    rows_ok = film.frame[rows] == fit.kinematics.frame
+    table_to_image = film.table_to_image
+    if table_to_image is None and film.image_px is not None:
+        table_to_image = fit_homography(film.position_m, film.image_px)
+    video = session.video
+    if table_to_image is None:
+        matrix, size = fit_view_mapping(figures_m)
+        return FilmView(matrix, size, 1.0, None, np.full(n, -1, dtype=np.int64)), None
+    if video is not None:
+        width, height = video.width_px, video.height_px
+    elif film.image_px is not None:
+        extent = np.nanmax(film.image_px.reshape(-1, 2), axis=0)
+        width, height = (int(np.ceil(v * 1.1)) for v in extent)
+    else:
+        width, height = 1280, 720
+    scale = min(1.0, MAX_IMAGE_SIDE_PX / max(width, height))
+    matrix = np.diag([scale, scale, 1.0]) @ table_to_image
+    size = (int(round(width * scale)), int(round(height * scale)))
+    if video is not None:
+        index = np.rint(fit.kinematics.time_s * video.fps).astype(np.int64)
+        index[(index < 0) | (index >= video.frame_count)] = -1
+    else:
+        index = np.full(n, -1, dtype=np.int64)
+    filmed_px = None
+    if film.image_px is not None:
+        filmed_px = np.where(rows_ok[:, None, None], film.image_px[rows] * scale, np.nan)
+    return FilmView(matrix, size, scale, video, index), filmed_px
+
+
+def build_scene(session: Session, fit: FitResult, solution: StagedSolution) -> Scene:
+    """Compute both figures, the curves and the summary numbers for the replay.
+
+    The optimal figure stands where the filmed one stands: its ankle on the
+    filmed (filtered) ankle, its skis along the filmed skis, its segments the
+    fitted lengths (``fit.segments``), its angles the staged optimum moving
+    along the motion law between stages (:func:`staged_posture_at`). Before
+    take-off start it holds the first stage's posture, after the edge the last.
+
+    Parameters
+    ----------
+    session, fit, solution
+        The three stage records of one jump.
+
+    Returns
+    -------
+    Scene
+    """
+    kin = fit.kinematics
+    film = session.film
+    takeoff_time = kin.time_s - fit.takeoff_start_s
+    optimal_posture = staged_posture_at(takeoff_time, solution.time_s, solution.posture_rad)
+    ski_direction = _ski_direction(kin.position_m)
+    ankle = kin.position_m[:, LANDMARKS.index("ankle"), :]
+    ski_body = _ski_in_body_frame(kin.position_m, ski_direction, float(fit.segments.length_m[0]))
+
+    # The figures in the table frame, for the view mapping and the anchored optimum.
+    ski_table = ankle[:, np.newaxis, :] + rotate(ski_body, ski_direction[:, np.newaxis])
+    optimal_m = _model_figure(optimal_posture, fit, ankle_m=ankle,
+                              ski_direction_rad=ski_direction, ski_m=ski_table)
+    rows = np.searchsorted(film.frame, kin.frame).clip(0, film.frame.shape[0] - 1)
+    filmed_m = np.where((film.frame[rows] == kin.frame)[:, None, None], film.position_m[rows],
+                        kin.position_m)
+    view, filmed_px = _film_view(session, fit, np.concatenate([filmed_m, optimal_m], axis=1))
+    if filmed_px is None:
+        filmed_px = apply_homography(view.table_to_view, filmed_m)
+    optimal_px = apply_homography(view.table_to_view, optimal_m)
+
+    zero = np.zeros(kin.frame.shape[0])
+    ski_flat = np.broadcast_to(ski_body, (kin.frame.shape[0], 2, 2))
+    filmed_body = _model_figure(kin.posture_rad, fit, ankle_m=(0.0, 0.0), ski_direction_rad=zero,
+                                ski_m=ski_flat)
+    optimal_body = _model_figure(optimal_posture, fit, ankle_m=(0.0, 0.0),
+                                 ski_direction_rad=zero, ski_m=ski_flat)
+    # The optimum stands on the filmed skis: drawing them twice would hide the filmed ones.
+    skis = [LANDMARKS.index("ski_tip"), LANDMARKS.index("ski_tail")]
+    optimal_px[:, skis] = np.nan
+    optimal_body[:, skis] = np.nan
+
+    on_table = (takeoff_time >= 0.0) & (takeoff_time <= fit.takeoff_duration_s)
+    fitted = np.where(on_table, force_along_path(fit.force_fit.coefficients,
+                                                 kin.posture_rad[:, 1], kin.posture_rad[:, 2]),
+                      np.nan)
+    force = session.force
+    force_takeoff_time = force.time_s - fit.film_offset_s - fit.takeoff_start_s
+    in_film = (force_takeoff_time >= takeoff_time[0]) & (force_takeoff_time <= takeoff_time[-1])
+    measured_ok = in_film & force.valid & np.isfinite(force.normal_n)
+
+    end = fit.takeoff_duration_s
+    final_velocity = np.array([np.interp(end, takeoff_time, kin.com_velocity_mps[:, i])
+                               for i in range(2)])
+    final_posture = np.array([np.interp(end, takeoff_time, kin.posture_rad[:, i])
+                              for i in range(len(POSTURE_KEYS))])
+    edge = int(np.argmin(np.abs(takeoff_time - end)))
+    return Scene(
+        session_id=session.session_id,
+        frame=kin.frame,
+        film_time_s=kin.time_s,
+        takeoff_time_s=takeoff_time,
+        takeoff_duration_s=fit.takeoff_duration_s,
+        view=view,
+        filmed_px=filmed_px,
+        optimal_px=optimal_px,
+        filmed_body_m=filmed_body,
+        optimal_body_m=optimal_body,
+        filmed_posture_rad=kin.posture_rad,
+        optimal_posture_rad=optimal_posture,
+        filmed_velocity_mps=kin.com_velocity_mps,
+        fitted_force_n=fitted,
+        measured_force_time_s=force_takeoff_time[measured_ok],
+        measured_force_n=force.normal_n[measured_ok],
+        solution=solution,
+        edge_index=edge,
+        filmed_final_velocity_mps=final_velocity,
+        filmed_final_posture_rad=final_posture,
+    )

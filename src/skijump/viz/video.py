@@ -1,0 +1,98 @@
+"""Film frames out of the video file, decoded with OpenCV.
+
+The recording stores each frame as a JPEG image rather than the H.264 stream:
+the headless native viewer did not decode an H.264 asset, JPEG frames it did,
+and frames at film times need no seeking in the viewer.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterator
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump.core.records import VideoSource
+from skijump.errors import DataFileError
+
+__all__ = ["iter_frames", "read_frame", "encode_jpeg"]
+
+logger = logging.getLogger(__name__)
+
+#: JPEG quality of the frames in the recording [0-100]: small files, good enough to see a posture.
+JPEG_QUALITY = 75
+
+
+def _open(video: VideoSource) -> cv2.VideoCapture:
+    capture = cv2.VideoCapture(str(video.path))
+    if not capture.isOpened():
+        raise DataFileError("OpenCV could not open the video", file=video.path)
+    return capture
+
+
+def _resize(image: NDArray[np.uint8], scale: float) -> NDArray[np.uint8]:
+    if scale == 1.0:
+        return image
+    height, width = image.shape[:2]
+    size = (int(round(width * scale)), int(round(height * scale)))
+    return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+
+
+def iter_frames(video: VideoSource, indices: NDArray[np.int64], *,
+                scale: float = 1.0) -> Iterator[tuple[int, NDArray[np.uint8]]]:
+    """Decode the frames at ``indices`` in one forward pass.
+
+    Parameters
+    ----------
+    video
+        The film.
+    indices
+        Video frame indices wanted, any order, repeats allowed; negative ones
+        are skipped.
+    scale
+        Resize factor [-].
+
+    Yields
+    ------
+    tuple
+        ``(index, image)``, BGR ``uint8``, in increasing index order. A video
+        that ends early ends the iteration with a warning.
+    """
+    wanted = np.unique(indices[indices >= 0])
+    if wanted.size == 0:
+        return
+    capture = _open(video)
+    try:
+        position = 0
+        for target in wanted:
+            while position < target:  # grab without decoding what is not shown
+                if not capture.grab():
+                    logger.warning("%s: video ended at frame %d, expected %d frames",
+                                   video.path, position, video.frame_count)
+                    return
+                position += 1
+            ok, image = capture.read()
+            position += 1
+            if not ok:
+                logger.warning("%s: could not decode frame %d", video.path, target)
+                return
+            yield int(target), _resize(image, scale)
+    finally:
+        capture.release()
+
+
+def read_frame(video: VideoSource, index: int, *, scale: float = 1.0) -> NDArray[np.uint8] | None:
+    """One frame (BGR), or ``None`` when the video does not have it."""
+    for _, image in iter_frames(video, np.array([index], dtype=np.int64), scale=scale):
+        return image
+    return None
+
+
+def encode_jpeg(image: NDArray[np.uint8], *, quality: int = JPEG_QUALITY) -> bytes:
+    """A BGR image as JPEG bytes."""
+    ok, data = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, quality])
+    if not ok:  # pragma: no cover - OpenCV encodes any uint8 image
+        raise RuntimeError("OpenCV failed to encode a JPEG frame")
+    return data.tobytes()

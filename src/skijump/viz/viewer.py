@@ -1,0 +1,166 @@
+"""Open a recording in the Rerun viewer, or let the real viewer render it headless to a PNG.
+
+The viewer is the ``rerun`` executable installed with rerun-sdk (next to this
+Python, or on ``PATH``). Headless rendering needs a Vulkan driver; on a machine
+without a GPU, Mesa's software rasteriser does (Debian: ``mesa-vulkan-drivers``
+and ``libvulkan1``).
+"""
+
+from __future__ import annotations
+
+import logging
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from skijump.core.atomic import write_bytes_atomic
+from skijump.errors import DataFileError
+
+__all__ = ["ViewerUnavailable", "viewer_executable", "open_viewer", "screenshot"]
+
+logger = logging.getLogger(__name__)
+
+#: Seconds to let the headless viewer settle after the warm-up frame (layout, fonts, images).
+SETTLE_S = 3.0
+#: Seconds to wait for the recording to finish loading in the viewer.
+LOAD_TIMEOUT_S = 30.0
+
+
+class ViewerUnavailable(RuntimeError):
+    """The Rerun viewer cannot run here (no executable, or no graphics adapter)."""
+
+
+def viewer_executable() -> str:
+    """Path of the ``rerun`` viewer executable.
+
+    Raises
+    ------
+    ViewerUnavailable
+        When neither this Python's ``bin`` folder nor ``PATH`` has one.
+    """
+    beside = Path(sys.executable).parent / "rerun"
+    if beside.is_file():
+        return str(beside)
+    found = shutil.which("rerun")
+    if found is None:
+        raise ViewerUnavailable("the Rerun viewer ('rerun', installed with rerun-sdk) is not "
+                                "beside this Python nor on PATH")
+    return found
+
+
+def _check_recording(path: Path) -> None:
+    if not path.is_file():
+        raise DataFileError("expected a Rerun recording (.rrd), found no such file", file=path)
+
+
+def open_viewer(path: str | Path, *, web: bool = False, web_port: int = 9090) -> int:
+    """Show a recording in the Rerun viewer and wait until it is closed.
+
+    Parameters
+    ----------
+    path
+        The ``.rrd`` file.
+    web
+        Serve Rerun's web viewer on ``http://127.0.0.1:<web_port>`` instead of
+        opening the native one.
+    web_port
+        Port of the web viewer.
+
+    Returns
+    -------
+    int
+        The viewer's exit status.
+    """
+    path = Path(path)
+    _check_recording(path)
+    command = [viewer_executable(), str(path)]
+    if web:
+        command[1:1] = ["--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port",
+                        str(web_port)]
+    logger.info("running %s", " ".join(command))
+    return subprocess.call(command)
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _wait_loaded(client: object, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        state = client.get_state()  # type: ignore[attr-defined]
+        if not state.loading and any(r.timelines for r in state.recordings):
+            return
+        time.sleep(0.2)
+    raise ViewerUnavailable(f"the viewer did not finish loading the recording in {timeout_s} s")
+
+
+def screenshot(path: str | Path, out: str | Path, *, at_s: float | None = None,
+               timeline: str = "takeoff_time", settle_s: float = SETTLE_S) -> None:
+    """Render a recording with the real Rerun viewer, headless, and save what it shows.
+
+    The viewer opens the file with its embedded blueprint, moves the time
+    cursor to ``at_s`` on ``timeline`` (the end of the recording when
+    ``None``), renders a warm-up frame, waits ``settle_s`` and saves the
+    screenshot that a user would see.
+
+    Parameters
+    ----------
+    path
+        The ``.rrd`` file.
+    out
+        The PNG to write (atomically).
+    at_s
+        Time on ``timeline`` [s]; for skijump recordings 0 is take-off start.
+    timeline
+        A duration timeline of the recording.
+    settle_s
+        Wait between the warm-up and the real screenshot [s].
+
+    Raises
+    ------
+    DataFileError
+        When ``path`` is not a file.
+    ViewerUnavailable
+        When the viewer cannot start here (no executable, no Vulkan adapter) or
+        cannot load the file.
+    """
+    from rerun.experimental import ViewerClient
+
+    path = Path(path).resolve()
+    _check_recording(path)
+    try:
+        client = ViewerClient.spawn(headless=True, port=_free_port(), hide_welcome_screen=True,
+                                    executable_path=viewer_executable())
+    except RuntimeError as error:
+        raise ViewerUnavailable(f"the headless Rerun viewer did not start: {error}") from error
+    try:
+        try:
+            client.open(str(path))
+            _wait_loaded(client, LOAD_TIMEOUT_S)
+            if at_s is None:
+                client.set_time(timeline, play_state="paused")
+                recording = client.get_state().recordings[0]
+                ends = [t.end for t in recording.timelines if t.name == timeline]
+                if ends and ends[0] is not None:
+                    client.set_time(timeline, duration=ends[0] / 1e9, play_state="paused")
+            else:
+                client.set_time(timeline, duration=float(at_s), play_state="paused")
+            client.take_screenshot()  # warm-up: the first frames lay out and upload textures
+            time.sleep(settle_s)
+            png = client.take_screenshot()
+        except RuntimeError as error:
+            raise ViewerUnavailable(f"the headless Rerun viewer failed: {error}") from error
+    finally:
+        try:
+            client.quit()
+        except RuntimeError as error:  # a viewer that already died
+            logger.warning("quitting the headless viewer: %s", error)
+    if not png:
+        raise ViewerUnavailable("the headless Rerun viewer returned an empty screenshot")
+    write_bytes_atomic(out, png)
