@@ -455,7 +455,7 @@ def parse_optimize(reader: TableReader | None, *, resolved: bool = False,
         inertia, inertia_kgm2 = InertiaSource.EXPLICIT, reader.keyed_numbers(
             "inertia", INERTIA_KEYS, positive=True)
     else:
-        inertia = reader.choice("inertia", InertiaSource)
+        inertia = reader.choice("inertia", InertiaSource, InertiaSource.REGRESSION)
         if inertia is InertiaSource.EXPLICIT:
             raise reader.error("inertia", "expected a table {shank = ..., thigh = ..., "
                                           "trunk = ..., head = ..., upper_arm = ..., "
