@@ -1,16 +1,89 @@
-"""``skijump check``: not built yet (see the open issues)."""
+"""``skijump check SESSION``: validate a session folder and say what it holds."""
 
 from __future__ import annotations
 
 import argparse
+import math
+from pathlib import Path
 
-HELP = "(not built yet)"
-DESCRIPTION = HELP
+import numpy as np
+
+from skijump.core.records import Session
+
+HELP = "validate a session folder and print what it holds, or the one error that stops it"
+DESCRIPTION = """\
+Read a session folder (session.toml, the film points, the force-plate log, the
+calibration and, if named, the video) exactly as 'skijump run' would, without
+fitting or optimising anything, and print what was found: the landmarks and
+frames of the film and its rate, the calibration and its reprojection error in
+pixels and metres, the force log's samples and rate, the take-off window if
+it was marked while digitising, and the video's frames and size.
+
+A session that cannot be processed gets one line naming the file, the key or
+row, and what was expected. Nothing is written anywhere.
+
+exit status: 0 the session is valid, 1 it was refused, 2 usage error."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    pass
+    parser.add_argument("session", type=Path, metavar="SESSION",
+                        help="the session folder (the one holding session.toml)")
+
+
+def _seconds(value: float) -> str:
+    return f"{value:.3f} s"
+
+
+def summary_lines(session: Session) -> list[str]:
+    """What ``skijump check`` prints for a valid session, one line per part."""
+    film, force, athlete = session.film, session.force, session.athlete
+    digitised = int(np.count_nonzero(np.isfinite(film.position_m[..., 0]).any(axis=0)))
+    lines = [
+        f"session      {session.session_id} ({session.root})",
+        f"athlete      {athlete.name or '(unnamed)'}: {athlete.stature_m:.2f} m, "
+        f"{athlete.body_mass_kg:g} kg + {athlete.ski_mass_kg:g} kg skis ({athlete.sex.value})",
+        f"film         {film.source.name}: {digitised} landmarks ({', '.join(film.landmarks)}), "
+        f"{len(film.frame)} frames ({film.frame[0]}..{film.frame[-1]}) at {film.fps:g} fps",
+    ]
+    report = film.calibration
+    if report.method == "homography":
+        lines.append(f"calibration  homography from {report.control_points} control points: "
+                     f"reprojection RMS {report.reprojection_rms_px:.3g} px, "
+                     f"{report.reprojection_rms_m * 1000:.3g} mm")
+    elif report.method == "scale":
+        lines.append("calibration  plain scale and origin (no control points, no error to "
+                     "report)")
+    else:
+        lines.append("calibration  none needed: points already in metres")
+    flagged = int(np.count_nonzero(~force.valid))
+    peak = float(np.nanmax(np.where(force.valid, force.normal_n, np.nan)))
+    tangential = "normal and tangential" if np.any(np.isfinite(force.tangential_n)) \
+        else "normal only"
+    lines.append(f"force plate  {force.source.name}: {len(force.time_s)} samples at "
+                 f"{force.rate_hz:g} Hz ({_seconds(force.time_s[0])}..{_seconds(force.time_s[-1])}"
+                 f"), {tangential}, peak {peak:.0f} N, {flagged} flagged")
+    if film.takeoff_start_frame is not None or film.takeoff_end_frame is not None:
+        def at(frame: int | None) -> str:
+            return "?" if frame is None else f"{frame} ({_seconds(frame / film.fps)})"
+        lines.append(f"take-off     frames {at(film.takeoff_start_frame)} .. "
+                     f"{at(film.takeoff_end_frame)}, marked while digitising")
+    else:
+        lines.append("take-off     not marked: found from the force plate by fit")
+    offset = session.sync.film_offset_s
+    lines.append("sync         " + (f"film frame 0 at {offset:g} s on the plate clock"
+                                    if offset is not None and math.isfinite(offset)
+                                    else f"method {session.sync.method!r}"))
+    if session.video is not None:
+        v = session.video
+        lines.append(f"video        {v.path.name}: {v.frame_count} frames at {v.fps:g} fps, "
+                     f"{v.width_px}x{v.height_px} px")
+    lines.append("ok")
+    return lines
 
 
 def execute(args: argparse.Namespace) -> int:
-    raise NotImplementedError("skijump check is not built yet")
+    from skijump.ingest import read_session
+
+    session = read_session(args.session)  # a SessionError is reported by the cli, exit 1
+    print("\n".join(summary_lines(session)))
+    return 0
