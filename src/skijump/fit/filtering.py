@@ -1,0 +1,228 @@
+"""Gap bridging and zero-lag low-pass filtering of digitised trajectories.
+
+kineticstoolkit style: data first and positional, options keyword-only, time
+on axis 0, the signal processing handed to scipy. Landmark trajectories are
+filtered (then angles and the centre of mass are computed from them), so that
+every derived quantity sees the same filter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import CubicSpline
+from scipy.signal import butter, sosfiltfilt
+
+__all__ = [
+    "Gap",
+    "find_gaps",
+    "bridge_gaps",
+    "butter_lowpass",
+    "min_filter_length",
+    "residual_analysis",
+    "ResidualAnalysis",
+]
+
+
+@dataclass(frozen=True)
+class Gap:
+    """A run of missing samples, ``start`` to ``stop`` inclusive (indices)."""
+
+    start: int
+    stop: int
+
+    @property
+    def length(self) -> int:
+        return self.stop - self.start + 1
+
+
+def find_gaps(missing: ArrayLike, /) -> list[Gap]:
+    """Runs of True in a 1-D boolean mask, in order.
+
+    Parameters
+    ----------
+    missing
+        True where a sample is missing, shape ``(n,)``.
+
+    Returns
+    -------
+    list of Gap
+        Each maximal run of missing samples.
+    """
+    mask = np.asarray(missing, dtype=bool)
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    stops = np.flatnonzero(edges == -1) - 1
+    return [Gap(int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
+
+
+def bridge_gaps(data: ArrayLike, /, *, max_gap: int) -> tuple[NDArray[np.float64], list[Gap]]:
+    """Fill short runs of NaN by a cubic spline through the valid samples.
+
+    A sample counts as missing when any of its columns is NaN. Runs at the
+    start or end are filled by the spline's extrapolation, under the same
+    length limit.
+
+    Parameters
+    ----------
+    data
+        Samples, shape ``(n,)`` or ``(n, k)``, time on axis 0 (uniform steps).
+    max_gap
+        Longest run [samples] that may be bridged.
+
+    Returns
+    -------
+    filled : numpy.ndarray
+        Same shape as ``data``; unchanged where it was valid.
+    too_long : list of Gap
+        Runs longer than ``max_gap`` (left NaN). Empty when all were bridged.
+
+    Raises
+    ------
+    ValueError
+        If fewer than two samples are valid (no spline through them).
+    """
+    x = np.array(data, dtype=np.float64)
+    flat = x.reshape(x.shape[0], -1)
+    missing = np.any(np.isnan(flat), axis=1)
+    gaps = find_gaps(missing)
+    if not gaps:
+        return x, []
+    valid = np.flatnonzero(~missing)
+    if valid.size < 2:
+        raise ValueError(f"expected at least 2 valid samples, found {valid.size}")
+    short = [g for g in gaps if g.length <= max_gap]
+    too_long = [g for g in gaps if g.length > max_gap]
+    if short:
+        spline = CubicSpline(valid, flat[valid], axis=0, extrapolate=True)
+        for g in short:
+            index = np.arange(g.start, g.stop + 1)
+            flat[index] = spline(index)
+    return flat.reshape(x.shape), too_long
+
+
+def min_filter_length(*, order: int = 2) -> int:
+    """Fewest samples :func:`butter_lowpass` accepts (scipy's default padding + 1)."""
+    sections = (order + 1) // 2
+    return 3 * (2 * sections + 1) + 1
+
+
+def butter_lowpass(
+    data: ArrayLike, /, fs_hz: float, *, cutoff_hz: float, order: int = 2
+) -> NDArray[np.float64]:
+    """Zero-lag Butterworth low-pass filter (forward and backward pass).
+
+    Parameters
+    ----------
+    data
+        Samples, shape ``(n, ...)``, time on axis 0, no NaN.
+    fs_hz
+        Sampling rate [Hz].
+    cutoff_hz
+        Cut-off of each pass [Hz], ``0 < cutoff_hz < fs_hz / 2``.
+    order
+        Order of each pass; the double pass doubles it and has no phase lag.
+
+    Returns
+    -------
+    numpy.ndarray
+        Filtered samples, same shape.
+
+    Notes
+    -----
+    The cut-off is that of one pass (the double pass is −6 dB there); Winter's
+    correction for the double pass is not applied, because the cut-off itself
+    comes from :func:`residual_analysis` run with this same filter.
+    """
+    sos = butter(order, cutoff_hz, btype="low", output="sos", fs=fs_hz)
+    return sosfiltfilt(sos, np.asarray(data, dtype=np.float64), axis=0)
+
+
+@dataclass(frozen=True)
+class ResidualAnalysis:
+    """Winter's residual analysis: the residual curve and the cut-off chosen from it.
+
+    Attributes
+    ----------
+    cutoff_hz
+        The chosen cut-off [Hz].
+    cutoffs_hz, residual
+        The trial cut-offs [Hz] and the RMS residual at each [data units].
+    noise_intercept
+        Intercept at 0 Hz of the line fitted to the residual's noise region
+        [data units]: the estimated RMS of the noise.
+    """
+
+    cutoff_hz: float
+    cutoffs_hz: NDArray[np.float64]
+    residual: NDArray[np.float64]
+    noise_intercept: float
+
+
+def residual_analysis(
+    data: ArrayLike,
+    /,
+    fs_hz: float,
+    *,
+    order: int = 2,
+    cutoffs_hz: ArrayLike | None = None,
+    noise_band_hz: tuple[float, float] | None = None,
+) -> ResidualAnalysis:
+    """Choose a low-pass cut-off by Winter's residual analysis.
+
+    The RMS residual between the data and the filtered data, pooled over all
+    columns, is computed for a range of cut-offs. Above the signal's band the
+    residual is noise alone and falls on a straight line; its intercept at
+    0 Hz estimates the noise, and the cut-off is where the residual curve
+    comes down to that level (Winter, *Biomechanics and Motor Control of
+    Human Movement*, 4th ed. 2009, §3.4.4.3).
+
+    Parameters
+    ----------
+    data
+        Samples, shape ``(n, ...)``, time on axis 0, no NaN. All columns share
+        one cut-off, so that angles between landmarks are filtered alike.
+    fs_hz
+        Sampling rate [Hz].
+    order
+        Order of each pass of :func:`butter_lowpass`.
+    cutoffs_hz
+        Trial cut-offs [Hz]; default 0.5 Hz steps from 1 Hz to 0.45 fs.
+    noise_band_hz
+        Cut-offs [Hz] over which the line is fitted; default 0.2 fs to 0.45 fs
+        (a take-off's motion lies well below 0.2 fs at ≥ 100 frames/s).
+
+    Returns
+    -------
+    ResidualAnalysis
+    """
+    x = np.asarray(data, dtype=np.float64)
+    flat = x.reshape(x.shape[0], -1)
+    nyquist = 0.5 * fs_hz
+    trial = (np.arange(1.0, 0.9 * nyquist, 0.5) if cutoffs_hz is None
+             else np.asarray(cutoffs_hz, dtype=np.float64))
+    residual = np.array([
+        np.sqrt(np.mean((flat - butter_lowpass(flat, fs_hz, cutoff_hz=fc, order=order)) ** 2))
+        for fc in trial
+    ])
+    low, high = (0.4 * nyquist, 0.9 * nyquist) if noise_band_hz is None else noise_band_hz
+    band = (trial >= low) & (trial <= high)
+    if band.sum() < 2:
+        band = trial >= trial[len(trial) // 2]
+    slope, intercept = np.polyfit(trial[band], residual[band], 1)
+    # Noise-free data have an intercept of ~0: stop where the residual is
+    # negligible instead of at the highest trial cut-off.
+    target = max(float(intercept), 1e-3 * float(residual.max()))
+    below = np.flatnonzero(residual <= target)
+    if below.size == 0:
+        cutoff = float(trial[-1])
+    elif below[0] == 0:
+        cutoff = float(trial[0])
+    else:
+        k = below[0]
+        # Linear interpolation between the trial cut-offs bracketing the crossing.
+        r0, r1 = residual[k - 1], residual[k]
+        cutoff = float(trial[k - 1] + (r0 - target) / (r0 - r1) * (trial[k] - trial[k - 1]))
+    return ResidualAnalysis(cutoff, trial, residual, float(intercept))

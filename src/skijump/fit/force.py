@@ -1,0 +1,338 @@
+"""F(θ3, θ4) of Eq. (3.6) from synced film and force-plate samples.
+
+F = aθ3² + bθ3 + cθ4² + eθ4 + fθ3θ4 + h, F in N, θ in radians.
+
+Two fits (``optimize.force_fit``):
+
+- six-point: the paper's "bivariate six-point interpolation", the 6×6 system
+  solved by Gaussian elimination with partial pivoting (the paper's
+  "principal element elimination"), through six instants chosen to make
+  the system as well conditioned as the samples allow;
+- least-squares: over all synced samples (of one session or several of one
+  athlete), with leave-one-out error.
+
+Samples of one take-off lie on one path in (θ3, θ4). A quadratic in two
+variables is then determined only along that path, and exactly singular
+when the path is a conic (a straight line, for instance). The fits warn
+when the scale-free conditioning of the samples says so.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from skijump.core.records import ForceCoefficients, ForceFitReport
+from skijump.core.settings import ForceFitMethod
+
+__all__ = [
+    "ForceSamples",
+    "design_matrix",
+    "evaluate_force",
+    "gauss_solve",
+    "choose_six",
+    "fit_six_point",
+    "fit_least_squares",
+    "fit_force",
+    "path_conditioning",
+    "POORLY_DETERMINED_CONDITION",
+]
+
+logger = logging.getLogger(__name__)
+
+#: Condition number of the standardised design above which the quadratic is
+#: reported as poorly determined (points too close to one path). A spread
+#: cloud of (θ3, θ4) gives ~10; a gently curved single path 10³–10⁵.
+POORLY_DETERMINED_CONDITION = 1.0e3
+
+
+@dataclass(frozen=True)
+class ForceSamples:
+    """Synced (θ3, θ4, F) samples, one per film frame in the take-off.
+
+    Attributes
+    ----------
+    knee_rad, hip_rad
+        θ3 and θ4 [rad], shape ``(k,)``.
+    force_n
+        Normal force [N], shape ``(k,)``.
+    time_s
+        Film time of each sample [s], shape ``(k,)``.
+    """
+
+    knee_rad: NDArray[np.float64]
+    hip_rad: NDArray[np.float64]
+    force_n: NDArray[np.float64]
+    time_s: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        n = np.asarray(self.knee_rad).shape[0]
+        for name in ("knee_rad", "hip_rad", "force_n", "time_s"):
+            value = np.array(getattr(self, name), dtype=np.float64)
+            if value.shape != (n,):
+                raise ValueError(f"ForceSamples.{name}: expected shape ({n},), "
+                                 f"got {value.shape}")
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    def __len__(self) -> int:
+        return int(self.force_n.shape[0])
+
+    @classmethod
+    def concatenate(cls, samples: Sequence[ForceSamples]) -> ForceSamples:
+        """Samples of several sessions of one athlete, pooled."""
+        return cls(*(np.concatenate([getattr(s, name) for s in samples])
+                     for name in ("knee_rad", "hip_rad", "force_n", "time_s")))
+
+
+def design_matrix(knee_rad: ArrayLike, hip_rad: ArrayLike) -> NDArray[np.float64]:
+    """Rows ``[θ3², θ3, θ4², θ4, θ3θ4, 1]`` of Eq. (3.6), shape ``(k, 6)``."""
+    t3 = np.asarray(knee_rad, dtype=np.float64)
+    t4 = np.asarray(hip_rad, dtype=np.float64)
+    return np.stack([t3 * t3, t3, t4 * t4, t4, t3 * t4, np.ones_like(t3)], axis=-1)
+
+
+def evaluate_force(coefficients: ForceCoefficients, knee_rad: ArrayLike,
+                   hip_rad: ArrayLike) -> NDArray[np.float64]:
+    """F(θ3, θ4) of Eq. (3.6) [N], θ in radians."""
+    return design_matrix(knee_rad, hip_rad) @ coefficients.as_array()
+
+
+def gauss_solve(a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
+    """Solve ``a x = b`` by Gaussian elimination with partial pivoting.
+
+    The paper's method for the 6×6 system of (3.6). Rows are swapped so that
+    each pivot is the largest remaining entry of its column.
+
+    Parameters
+    ----------
+    a
+        Square matrix, shape ``(k, k)``.
+    b
+        Right-hand side, shape ``(k,)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        x, shape ``(k,)``.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        When a pivot is zero (to rounding): the matrix is singular.
+    """
+    m = np.array(a, dtype=np.float64)
+    x = np.array(b, dtype=np.float64)
+    k = m.shape[0]
+    if m.shape != (k, k) or x.shape != (k,):
+        raise ValueError(f"expected a square matrix and a matching vector, found {m.shape} "
+                         f"and {x.shape}")
+    scale = np.max(np.abs(m)) if m.size else 0.0
+    for col in range(k):
+        pivot = col + int(np.argmax(np.abs(m[col:, col])))
+        if np.abs(m[pivot, col]) <= k * np.finfo(np.float64).eps * scale:
+            raise np.linalg.LinAlgError(f"singular matrix: no pivot in column {col}")
+        if pivot != col:
+            m[[col, pivot]] = m[[pivot, col]]
+            x[[col, pivot]] = x[[pivot, col]]
+        factor = m[col + 1:, col] / m[col, col]
+        m[col + 1:, col:] -= factor[:, np.newaxis] * m[col, col:]
+        x[col + 1:] -= factor * x[col]
+    for row in range(k - 1, -1, -1):
+        x[row] = (x[row] - m[row, row + 1:] @ x[row + 1:]) / m[row, row]
+    return x
+
+
+def path_conditioning(knee_rad: ArrayLike, hip_rad: ArrayLike) -> float:
+    """Scale-free conditioning of the samples for a quadratic in (θ3, θ4).
+
+    The 2-norm condition number of the design matrix in standardised angles
+    ((θ − mean)/std): independent of units and offsets, so it measures how
+    close the points lie to one conic path. ∞ when they lie on one.
+    """
+    t3 = np.asarray(knee_rad, dtype=np.float64)
+    t4 = np.asarray(hip_rad, dtype=np.float64)
+    if t3.size < 6:
+        return float("inf")
+    s3, s4 = np.std(t3), np.std(t4)
+    if s3 == 0 or s4 == 0:
+        return float("inf")
+    return float(np.linalg.cond(design_matrix((t3 - t3.mean()) / s3, (t4 - t4.mean()) / s4)))
+
+
+def _warnings(samples: ForceSamples) -> tuple[str, ...]:
+    kappa = path_conditioning(samples.knee_rad, samples.hip_rad)
+    if kappa <= POORLY_DETERMINED_CONDITION:
+        return ()
+    message = (f"F(theta3, theta4) is poorly determined: the {len(samples)} samples lie close "
+               f"to one path in (theta3, theta4) (standardised condition number {kappa:.3g} > "
+               f"{POORLY_DETERMINED_CONDITION:g}); the quadratic is reliable only along the "
+               f"filmed path")
+    logger.warning(message)
+    return (message,)
+
+
+def _condition(rows: NDArray[np.float64]) -> float:
+    with np.errstate(all="ignore"):
+        return float(np.linalg.cond(rows))
+
+
+def choose_six(knee_rad: ArrayLike, hip_rad: ArrayLike, *,
+               initial_candidates: int = 12) -> NDArray[np.intp]:
+    """Six sample indices whose 6×6 system of (3.6) is best conditioned.
+
+    Exhaustive search over ``initial_candidates`` samples evenly spread in
+    the take-off, then single exchanges with every other sample while the
+    condition number decreases (a Fedorov-type exchange).
+
+    Parameters
+    ----------
+    knee_rad, hip_rad
+        θ3, θ4 of the candidate samples [rad], shape ``(k,)``, k ≥ 6.
+
+    Returns
+    -------
+    numpy.ndarray
+        Six indices into the samples, increasing.
+    """
+    rows = design_matrix(knee_rad, hip_rad)
+    k = rows.shape[0]
+    if k < 6:
+        raise ValueError(f"expected at least 6 samples, found {k}")
+    spread = np.unique(np.linspace(0, k - 1, min(k, initial_candidates)).round().astype(int))
+    best = min(itertools.combinations(spread.tolist(), 6),
+               key=lambda c: _condition(rows[list(c)]))
+    chosen, cost = list(best), _condition(rows[list(best)])
+    improved = True
+    while improved:
+        improved = False
+        for slot in range(6):
+            for candidate in range(k):
+                if candidate in chosen:
+                    continue
+                trial = chosen.copy()
+                trial[slot] = candidate
+                value = _condition(rows[trial])
+                if value < cost * (1 - 1e-12):
+                    chosen, cost, improved = trial, value, True
+    return np.array(sorted(chosen), dtype=np.intp)
+
+
+def _rms(x: NDArray[np.float64]) -> float:
+    return float(np.sqrt(np.mean(x * x))) if x.size else float("nan")
+
+
+def fit_six_point(samples: ForceSamples, /) -> ForceFitReport:
+    """The paper's six-point interpolation of Eq. (3.6).
+
+    The six instants are chosen by :func:`choose_six`; the system is solved
+    by :func:`gauss_solve`.
+
+    Returns
+    -------
+    ForceFitReport
+        ``rms_n``: residual RMS over all samples (0 at the six);
+        ``loo_rms_n``: RMS over the samples left out of the six, each a
+        prediction the fit did not see; ``condition_number``: of the 6×6
+        system, θ in radians.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        When every choice of six is singular (the samples lie on one conic).
+    """
+    chosen = choose_six(samples.knee_rad, samples.hip_rad)
+    rows = design_matrix(samples.knee_rad, samples.hip_rad)
+    x = gauss_solve(rows[chosen], samples.force_n[chosen])
+    residual = rows @ x - samples.force_n
+    left_out = np.setdiff1d(np.arange(len(samples)), chosen)
+    chosen_times = ", ".join(f"{t:.4f}" for t in samples.time_s[chosen])
+    logger.info("six-point fit of F through film times %s s", chosen_times)
+    return ForceFitReport(ForceCoefficients.from_array(x), ForceFitMethod.SIX_POINT.value,
+                          _rms(residual), _rms(residual[left_out]),
+                          _condition(rows[chosen]), _warnings(samples))
+
+
+def _standardised_solve(t3: NDArray[np.float64], t4: NDArray[np.float64],
+                        force: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Least squares in standardised angles, coefficients returned for raw θ [rad].
+
+    Standardising makes the minimum-norm solution (for a nearly singular
+    path) independent of units and offsets.
+    """
+    m3, m4 = t3.mean(), t4.mean()
+    s3 = np.std(t3) or 1.0
+    s4 = np.std(t4) or 1.0
+    u, w = (t3 - m3) / s3, (t4 - m4) / s4
+    big_a, big_b, big_c, big_e, big_f, big_h = np.linalg.lstsq(
+        design_matrix(u, w), force, rcond=1e-10)[0]
+    # Expand F(u, w) with u = (θ3 − m3)/s3, w = (θ4 − m4)/s4 into Eq. (3.6)'s monomials.
+    a = big_a / s3**2
+    c = big_c / s4**2
+    f = big_f / (s3 * s4)
+    b = big_b / s3 - 2 * a * m3 - f * m4
+    e = big_e / s4 - 2 * c * m4 - f * m3
+    h = (big_h - big_b * m3 / s3 - big_e * m4 / s4 + a * m3**2 + c * m4**2 + f * m3 * m4)
+    return np.array([a, b, c, e, f, h])
+
+
+def fit_least_squares(samples: ForceSamples, /) -> ForceFitReport:
+    """Least-squares fit of Eq. (3.6) over all samples.
+
+    Returns
+    -------
+    ForceFitReport
+        ``rms_n``: residual RMS; ``loo_rms_n``: leave-one-out RMS (each
+        sample predicted by the fit to all others); ``condition_number``: of
+        the k×6 design matrix, θ in radians.
+    """
+    t3, t4, force = samples.knee_rad, samples.hip_rad, samples.force_n
+    coefficients = _standardised_solve(t3, t4, force)
+    rows = design_matrix(t3, t4)
+    residual = rows @ coefficients - force
+    loo = np.empty(len(samples))
+    keep = np.ones(len(samples), dtype=bool)
+    for i in range(len(samples)):
+        keep[i] = False
+        loo[i] = rows[i] @ _standardised_solve(t3[keep], t4[keep], force[keep]) - force[i]
+        keep[i] = True
+    return ForceFitReport(ForceCoefficients.from_array(coefficients),
+                          ForceFitMethod.LEAST_SQUARES.value, _rms(residual), _rms(loo),
+                          _condition(rows), _warnings(samples))
+
+
+_FITS: Mapping[ForceFitMethod, Callable[[ForceSamples], ForceFitReport]] = {
+    ForceFitMethod.SIX_POINT: fit_six_point,
+    ForceFitMethod.LEAST_SQUARES: fit_least_squares,
+}
+
+
+def fit_force(samples: ForceSamples | Sequence[ForceSamples], /, *,
+              method: ForceFitMethod = ForceFitMethod.SIX_POINT) -> ForceFitReport:
+    """Fit F(θ3, θ4) by ``method``, to one session's samples or several pooled.
+
+    Parameters
+    ----------
+    samples
+        One :class:`ForceSamples`, or a sequence of them (several sessions of
+        one athlete), pooled.
+    method
+        ``SIX_POINT`` or ``LEAST_SQUARES``.
+
+    Raises
+    ------
+    ValueError
+        Fewer than six samples.
+    numpy.linalg.LinAlgError
+        A singular six-point system.
+    """
+    pooled = samples if isinstance(samples, ForceSamples) else ForceSamples.concatenate(samples)
+    if len(pooled) < 6:
+        raise ValueError(f"expected at least 6 synced samples for the 6 coefficients of "
+                         f"(3.6), found {len(pooled)}")
+    return _FITS[method](pooled)

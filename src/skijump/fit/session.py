@@ -1,0 +1,270 @@
+"""``fit_session``: from an ingested :class:`Session` to a :class:`FitResult`.
+
+The steps, each a function of its own module:
+
+1. bridge short gaps in each landmark (cubic spline), refuse long ones;
+2. low-pass the landmark trajectories (zero-lag Butterworth, cut-off from
+   Winter's residual analysis unless the session sets one);
+3. joint angles θ2..θ5 per frame, continuous in time;
+4. take-off start and end (force plate or film marks) and the sync;
+5. segment parameters (table by stature, mass and sex; lengths and arm
+   offsets from the film; explicit inertias win);
+6. centre of mass per frame and its velocity;
+7. F(θ3, θ4) from the synced samples;
+8. T, v⁰, θ⁰ at take-off start and K per stage, explicit settings winning.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+from numpy.typing import NDArray
+
+from skijump.core.body import LANDMARKS, posture_to_degrees_dict
+from skijump.core.records import (
+    FitResult,
+    ForceFitReport,
+    Kinematics,
+    Session,
+    TakeoffProblem,
+)
+from skijump.core.settings import InertiaSource, check_stage_count
+from skijump.errors import FitError
+from skijump.fit.aero import interpolate_lift_drag, stage_postures
+from skijump.fit.anthropometry import segment_parameters, table_segments
+from skijump.fit.events import resolve_events
+from skijump.fit.filtering import bridge_gaps, butter_lowpass, min_filter_length, residual_analysis
+from skijump.fit.force import ForceSamples, fit_force
+from skijump.fit.kinematics import (
+    arm_offsets,
+    com_velocity,
+    posture_over_time,
+    resample_to_film,
+    segment_lengths,
+    ski_com_offset,
+    system_com_from_landmarks,
+)
+
+__all__ = ["fit_session", "filled_landmarks", "force_samples"]
+
+logger = logging.getLogger(__name__)
+
+
+def _session_file(session: Session) -> str:
+    return str(session.root / "session.toml")
+
+
+def filled_landmarks(session: Session, /) -> NDArray[np.float64]:
+    """The film's landmarks with short gaps bridged [m], shape ``(n, 9, 2)``.
+
+    Raises
+    ------
+    FitError
+        A landmark never digitised (or in fewer than two frames), or a gap
+        longer than ``filter.max_gap_frames``, naming the landmark and frames.
+    """
+    film = session.film
+    limit = session.filter.max_gap_frames
+    out = np.array(film.position_m)
+    for i, name in enumerate(LANDMARKS):
+        try:
+            out[:, i, :], too_long = bridge_gaps(film.position_m[:, i, :], max_gap=limit)
+        except ValueError as error:
+            raise FitError(f"expected the landmark in at least two frames: {error}",
+                           file=film.source, location=f"landmark {name}") from None
+        if too_long:
+            gap = too_long[0]
+            first, last = int(film.frame[gap.start]), int(film.frame[gap.stop])
+            raise FitError(f"gap of {gap.length} frames (frames {first}..{last}) is longer than "
+                           f"filter.max_gap_frames = {limit}", file=film.source,
+                           location=f"landmark {name}")
+    return out
+
+
+def _cutoff(session: Session, points: NDArray[np.float64]) -> tuple[float, str]:
+    fps = session.film.fps
+    if session.filter.cutoff_hz is not None:
+        cutoff = float(session.filter.cutoff_hz)
+        if not 0.0 < cutoff < 0.5 * fps:
+            raise FitError(f"expected a cut-off between 0 and {0.5 * fps:g} Hz (half the frame "
+                           f"rate), found {cutoff:g}", file=_session_file(session),
+                           location="filter.cutoff_hz")
+        return cutoff, "session.toml"
+    analysis = residual_analysis(points, fps, order=session.filter.order)
+    return analysis.cutoff_hz, "residual analysis (Winter)"
+
+
+def force_samples(kinematics: Kinematics, start_s: float, end_s: float) -> ForceSamples:
+    """Synced (θ3, θ4, F) samples: the film frames in the take-off with a valid force."""
+    t = kinematics.time_s
+    keep = (t >= start_s) & (t <= end_s) & np.isfinite(kinematics.force_n)
+    return ForceSamples(kinematics.posture_rad[keep, 1], kinematics.posture_rad[keep, 2],
+                        kinematics.force_n[keep], t[keep])
+
+
+def _fit_force(session: Session, samples: ForceSamples) -> ForceFitReport:
+    method = session.optimize.force_fit
+    try:
+        return fit_force(samples, method=method)
+    except ValueError as error:
+        raise FitError(f"cannot fit F(theta3, theta4): {error} (film frames inside the take-off "
+                       f"with a valid force)", file=session.force.source,
+                       location="take-off window") from None
+    except np.linalg.LinAlgError:
+        raise FitError("the six-point system of (3.6) is singular for every choice of six "
+                       "instants: the (theta3, theta4) samples lie on one conic path; use "
+                       "optimize.force_fit = 'least-squares'", file=session.force.source,
+                       location="take-off window") from None
+
+
+def _extrapolation_warning(samples: ForceSamples, final_rad: NDArray[np.float64]) -> str | None:
+    outside = [f"{key} {np.degrees(value):.1f} deg (filmed {np.degrees(lo):.1f}.."
+               f"{np.degrees(hi):.1f})"
+               for key, value, lo, hi in (
+                   ("knee", final_rad[1], samples.knee_rad.min(), samples.knee_rad.max()),
+                   ("hip", final_rad[2], samples.hip_rad.min(), samples.hip_rad.max()))
+               if not lo <= value <= hi]
+    if not outside:
+        return None
+    return ("F(theta3, theta4) is extrapolated: the final posture's " + ", ".join(outside)
+            + " lies outside the filmed samples")
+
+
+def _lift_drag(session: Session, initial: NDArray[np.float64]) -> tuple[NDArray[np.float64], str]:
+    settings, aero = session.optimize, session.aerodynamics
+    if aero.lift_drag_ratio is not None:
+        check_stage_count(aero, settings, file=_session_file(session))
+        return np.asarray(aero.lift_drag_ratio, dtype=np.float64), "session.toml"
+    if session.lift_drag_table is None:
+        raise FitError("expected K per stage (aerodynamics.lift_drag_ratio) or a wind-tunnel "
+                       "table, found neither", file=_session_file(session),
+                       location="aerodynamics.lift_drag_table")
+    postures = stage_postures(initial, settings.final_posture_rad, settings.stages)
+    k = interpolate_lift_drag(session.lift_drag_table, postures)
+    return k, f"{session.lift_drag_table.source.name}, interpolated at the motion-law postures"
+
+
+def fit_session(session: Session, /) -> FitResult:
+    """Fit a session: filmed kinematics, events, segments, F(θ3, θ4) and the problem.
+
+    Parameters
+    ----------
+    session
+        What ingest read (film points in the table frame, force log, settings).
+
+    Returns
+    -------
+    FitResult
+        With ``problem`` a complete :class:`TakeoffProblem` and ``sources``
+        saying where each input of it came from.
+
+    Raises
+    ------
+    FitError
+        Too few frames, a gap too long, a force log that never loads or
+        unloads, a take-off window outside the film, too few synced samples,
+        a singular six-point system.
+    """
+    film, settings, athlete = session.film, session.optimize, session.athlete
+    fps = film.fps
+    needed = min_filter_length(order=session.filter.order)
+    if film.frame.shape[0] < needed:
+        raise FitError(f"expected at least {needed} frames for the zero-lag filter, found "
+                       f"{film.frame.shape[0]}", file=film.source, location="frames")
+
+    filled = filled_landmarks(session)
+    cutoff_hz, cutoff_source = _cutoff(session, filled)
+    points = butter_lowpass(filled, fps, cutoff_hz=cutoff_hz, order=session.filter.order)
+    posture = posture_over_time(points)
+
+    events = resolve_events(session)
+    sources = dict(events.sources)
+    sources["filter_cutoff_hz"] = cutoff_source
+    window = (film.time_s >= events.start_s) & (film.time_s <= events.end_s)
+    if not window.any():
+        raise FitError(f"no film frame inside the take-off {events.start_s:.4f}.."
+                       f"{events.end_s:.4f} s", file=film.source, location="take-off window")
+
+    source = settings.inertia
+    table = table_segments(athlete, source=InertiaSource.REGRESSION
+                           if source is InertiaSource.EXPLICIT else source)
+    offsets = arm_offsets(points[window])
+    segments, table = segment_parameters(
+        athlete, source=source, film_length_m=segment_lengths(points[window]),
+        inertia_kgm2=settings.inertia_kgm2, arm_offset_rad=offsets,
+        ski_com_m=ski_com_offset(points[window], ski_mass_kg=athlete.ski_mass_kg,
+                                 feet_mass_kg=table.mass_kg[0]))
+    inertia_table = table.name
+    if settings.inertia_kgm2 is not None:
+        inertia_table = f"explicit (session.toml); masses from {table.name}"
+    sources["segments"] = f"{table.name}; lengths and arm offsets measured on the film"
+    sources["inertia_kgm2"] = "session.toml" if settings.inertia_kgm2 is not None else table.name
+
+    com = system_com_from_landmarks(points, segments)
+    velocity = com_velocity(com, fps)
+    force_on_film = resample_to_film(session.force.time_s, session.force.normal_n,
+                                     session.force.valid, film.time_s + events.film_offset_s,
+                                     frame_s=1.0 / fps)
+    kinematics = Kinematics(frame=film.frame, time_s=film.time_s, posture_rad=posture,
+                            com_m=com, com_velocity_mps=velocity, force_n=force_on_film,
+                            position_m=points)
+
+    samples = force_samples(kinematics, events.start_s, events.end_s)
+    report = _fit_force(session, samples)
+    extrapolated = _extrapolation_warning(samples, settings.final_posture_rad)
+    if extrapolated is not None:
+        logger.warning(extrapolated)
+        report = dataclasses.replace(report, warnings=(*report.warnings, extrapolated))
+    sources["force_coefficients"] = (f"{report.method} fit to {len(samples)} synced film/force "
+                                     f"samples")
+
+    at_start = f"film at take-off start ({events.start_s:.4f} s)"
+    if settings.takeoff_duration_s is not None:
+        duration, sources["takeoff_duration_s"] = settings.takeoff_duration_s, "session.toml"
+    else:
+        duration = events.end_s - events.start_s
+        sources["takeoff_duration_s"] = (f"take-off end ({sources['takeoff_end_s']}) minus "
+                                         f"start ({sources['takeoff_start_s']})")
+    if settings.initial_velocity_mps is not None:
+        v0, sources["initial_velocity_mps"] = np.array(settings.initial_velocity_mps), \
+            "session.toml"
+    else:
+        v0 = np.array([np.interp(events.start_s, film.time_s, velocity[:, k]) for k in (0, 1)])
+        sources["initial_velocity_mps"] = at_start
+    if settings.initial_posture_rad is not None:
+        theta0, sources["initial_posture_deg"] = settings.initial_posture_rad, "session.toml"
+    else:
+        theta0 = np.array([np.interp(events.start_s, film.time_s, posture[:, k])
+                           for k in range(4)])
+        sources["initial_posture_deg"] = at_start
+    sources["final_posture_deg"] = "session.toml (or its default)"
+    lift_drag, sources["lift_drag_ratio"] = _lift_drag(session, theta0)
+
+    problem = TakeoffProblem(
+        total_mass_kg=athlete.total_mass_kg,
+        inertia_kgm2=segments.inertia_kgm2[1:],
+        frontal_area_m2=session.aerodynamics.frontal_area_m2,
+        force=report.coefficients,
+        takeoff_duration_s=float(duration),
+        lift_drag_ratio=lift_drag,
+        initial_velocity_mps=v0,
+        initial_posture_rad=theta0,
+        final_posture_rad=settings.final_posture_rad,
+        friction_coefficient=settings.friction_coefficient,
+        gravity_mps2=settings.gravity_mps2,
+        air_density_kgpm3=settings.air_density_kgpm3,
+        table_inclination_rad=session.hill.table_inclination_rad,
+        segments=segments,
+        method=settings.method,
+        grid_step_rad=float(np.radians(settings.grid_step_deg)),
+        stage_box=settings.stage_box,
+        angular_momentum=settings.angular_momentum,
+    )
+    logger.info("fit %s: take-off %.4f..%.4f s, cut-off %.1f Hz, theta0 %s", session.session_id,
+                events.start_s, events.end_s, cutoff_hz, posture_to_degrees_dict(theta0))
+    return FitResult(kinematics=kinematics, takeoff_start_s=events.start_s,
+                     takeoff_end_s=events.end_s, film_offset_s=events.film_offset_s,
+                     filter_cutoff_hz=cutoff_hz, segments=segments, inertia_table=inertia_table,
+                     force_fit=report, problem=problem, sources=sources)
