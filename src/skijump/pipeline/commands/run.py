@@ -57,8 +57,8 @@ def execute(args: argparse.Namespace) -> int:
     return 0
 
 
-def _signed(value: float) -> str:
-    return f"{value:+.1f}" if math.isfinite(value) else "n/a"
+def _signed(value: float, digits: int = 1) -> str:
+    return f"{value:+.{digits}f}" if math.isfinite(value) else "n/a"
 
 
 def headline(summary: SessionSummary, results_dir: Path) -> str:
@@ -69,7 +69,7 @@ def headline(summary: SessionSummary, results_dir: Path) -> str:
         f"{summary.session_id}: optimal take-off ({summary.method})",
         f"  {'':28s}{'filmed':>9s}{'optimal':>9s}",
         f"  {'speed at take-off [m/s]':28s}{summary.filmed_final_speed_mps:9.2f}"
-        f"{summary.final_speed_mps:9.2f}   ({_signed(summary.speed_gain_mps)} m/s)",
+        f"{summary.final_speed_mps:9.2f}   ({_signed(summary.speed_gain_mps, 2)} m/s)",
         f"  {'take-off angle [deg]':28s}{summary.filmed_takeoff_angle_deg:9.2f}"
         f"{summary.takeoff_angle_deg:9.2f}",
         f"  posture at take-off, optimal - filmed [deg]: {differences}",

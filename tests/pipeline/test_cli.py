@@ -1,0 +1,64 @@
+"""The commands' exit codes, messages and headline (stand-in stages)."""
+
+import pytest
+
+from skijump.pipeline.cli import main
+
+
+def test_run_prints_the_headline_and_where_the_replay_is(tmp_path, fake_stages, capsys):
+    session = fake_stages.make_session(tmp_path, "jump-1")
+    assert main(["run", str(session), "--out", str(tmp_path / "out")]) == 0
+    out, err = capsys.readouterr()
+    results = tmp_path / "out" / "jump-1"
+    assert "speed at take-off [m/s]" in out and "take-off angle [deg]" in out
+    # Stand-ins: filmed (81.5, 140, 100, 100) deg at take-off end, optimal (90, 179, 146, 169).
+    assert ("posture at take-off, optimal - filmed [deg]: "
+            "neck +69.0, hip +46.0, knee +39.0, ankle +8.5") in out
+    assert f"replay:  skijump replay {results / 'recording.rrd'}" in out
+    assert err == ""  # no progress display without a terminal
+
+
+def test_run_recomputes_even_when_results_are_current(tmp_path, fake_stages):
+    session = fake_stages.make_session(tmp_path, "jump-1")
+    out = tmp_path / "out"
+    assert main(["run", str(session), "--out", str(out)]) == 0
+    stamp = (out / "jump-1" / "summary.json").stat().st_mtime_ns
+    assert main(["run", str(session), "--out", str(out)]) == 0
+    assert (out / "jump-1" / "summary.json").stat().st_mtime_ns != stamp
+
+
+def test_a_refused_session_is_one_line_and_exit_1(tmp_path, fake_stages, capsys):
+    session = fake_stages.make_session(tmp_path, "bad", broken=True)
+    assert main(["run", str(session), "--out", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith("skijump run: error: ")
+    assert "session.toml: athlete.body_mass_kg: expected a number >= 20, found 5" in err
+
+
+@pytest.mark.parametrize("argv", [
+    ["run"],
+    ["run", "a", "b"],
+    ["batch", "root"],  # --out is required
+    ["batch", "root", "--out", "o", "--workers", "0"],
+    ["batch", "root", "--out", "o", "--workers", "two"],
+    ["batch", "root", "--out", "o", "--workers", "2", "--scheduler", "tcp://h:8786"],
+    ["nonsense"],
+])
+def test_usage_errors_exit_2(argv, capsys):
+    assert main(argv) == 2
+    assert "usage: skijump" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command, phrase", [
+    ("run", "Everything goes to OUT/<session_id>/"),
+    ("batch", "Incremental: a session whose files"),
+])
+def test_help_explains_each_command(command, phrase, capsys):
+    assert main([command, "--help"]) == 0
+    assert phrase in capsys.readouterr().out
+
+
+def test_batch_of_a_missing_folder_is_refused(tmp_path, capsys):
+    assert main(["batch", str(tmp_path / "nowhere"), "--out", str(tmp_path / "out")]) == 1
+    assert "nowhere: not a folder" in capsys.readouterr().err
