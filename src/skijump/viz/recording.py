@@ -59,9 +59,14 @@ _MEASURED_RGB = (160, 160, 160)
 _BONE_INDEX = np.array([[LANDMARKS.index(a), LANDMARKS.index(b)] for a, b in BONES])
 
 
+def _duration(time_s: NDArray[np.float64]) -> NDArray[np.timedelta64]:
+    """Seconds as whole nanoseconds, rounded (Rerun truncates: 0.05 s became 49.999999 ms)."""
+    return np.rint(np.asarray(time_s) * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
 def _indexes(scene: Scene, rows: NDArray[np.bool_] | slice = slice(None)) -> list[rr.TimeColumn]:
     return [rr.TimeColumn(FRAME, sequence=scene.frame[rows]),
-            rr.TimeColumn(TAKEOFF_TIME, duration=scene.takeoff_time_s[rows])]
+            rr.TimeColumn(TAKEOFF_TIME, duration=_duration(scene.takeoff_time_s[rows]))]
 
 
 def _send_figure(rec: rr.RecordingStream, path: str, points: NDArray[np.float64],
@@ -133,7 +138,8 @@ def _series(rec: rr.RecordingStream, path: str, time_s: NDArray[np.float64],
     if markers:
         rec.log(path, rr.SeriesPoints(colors=[rgb], names=[name], markers=["circle"],
                                       marker_sizes=[4.0]), static=True, strict=strict)
-    rec.send_columns(path, indexes=[rr.TimeColumn(TAKEOFF_TIME, duration=time_s[ok])],
+    rec.send_columns(path,
+                     indexes=[rr.TimeColumn(TAKEOFF_TIME, duration=_duration(time_s[ok]))],
                      columns=rr.Scalars.columns(scalars=values[ok]), strict=strict)
 
 
@@ -184,7 +190,7 @@ def _log_stages(rec: rr.RecordingStream, scene: Scene, strict: bool) -> None:
         posture = ", ".join(f"{key} {np.degrees(solution.posture_rad[j, i]):.1f}°"
                             for i, key in enumerate(POSTURE_KEYS))
         ratio = "" if j == 0 else f", K {solution.lift_drag_ratio[j]:.3f}"
-        rec.set_time(TAKEOFF_TIME, duration=float(time_s))
+        rec.set_time(TAKEOFF_TIME, duration=_duration(np.array([time_s]))[0])
         rec.log("stages", rr.TextLog(f"stage {j}: v {solution.speed_mps[j]:.2f} m/s{ratio}; "
                                      f"{posture}", level="INFO"), strict=strict)
     rec.reset_time()

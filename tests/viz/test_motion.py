@@ -1,0 +1,99 @@
+"""The replay's numbers: the motion law between stages, F(θ3, θ4), image mappings."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from skijump.core.records import ForceCoefficients
+from skijump.viz.motion import (
+    apply_homography,
+    cycloidal_fraction,
+    fit_homography,
+    fit_view_mapping,
+    force_along_path,
+    rotate,
+    staged_posture_at,
+)
+
+
+def test_cycloidal_fraction_ends_halfway_and_model_md_values():
+    assert cycloidal_fraction([0.0, 0.5, 1.0]) == pytest.approx([0.0, 0.5, 1.0])
+    # MODEL.md lists the fraction reached after j of 9 stages.
+    fractions = cycloidal_fraction(np.arange(1, 10) / 9)
+    assert fractions == pytest.approx([0.0088, 0.0655, 0.1955, 0.3900, 0.6100, 0.8045,
+                                       0.9345, 0.9912, 1.0], abs=5e-5)
+    assert cycloidal_fraction([-1.0, 2.0]) == pytest.approx([0.0, 1.0])
+
+
+STAGE_T = np.array([0.0, 0.1, 0.2, 0.3])
+STAGE_POSTURE = np.radians([[70, 90, 40, 150], [72, 110, 60, 152], [72, 150, 90, 160],
+                            [80, 179, 150, 170]])
+
+
+def test_staged_posture_passes_through_every_stage_and_holds_outside():
+    at_stages = staged_posture_at(STAGE_T, STAGE_T, STAGE_POSTURE)
+    assert at_stages == pytest.approx(STAGE_POSTURE)
+    outside = staged_posture_at(np.array([-0.5, 0.9]), STAGE_T, STAGE_POSTURE)
+    assert outside == pytest.approx(STAGE_POSTURE[[0, -1]])
+
+
+def test_staged_posture_is_halfway_mid_stage_and_at_rest_at_stage_times():
+    mid = staged_posture_at(np.array([0.15]), STAGE_T, STAGE_POSTURE)[0]
+    assert mid == pytest.approx(0.5 * (STAGE_POSTURE[1] + STAGE_POSTURE[2]))
+    h = 1e-6
+    rate = (staged_posture_at(np.array([0.1 + h]), STAGE_T, STAGE_POSTURE)
+            - staged_posture_at(np.array([0.1 - h]), STAGE_T, STAGE_POSTURE)) / (2 * h)
+    assert np.abs(rate).max() < 1e-3  # the cycloidal law starts and stops every stage at rest
+
+
+def test_single_row_solution_holds_its_posture():
+    posture = staged_posture_at(np.array([0.0, 1.0]), STAGE_T[:1], STAGE_POSTURE[:1])
+    assert posture == pytest.approx(np.repeat(STAGE_POSTURE[:1], 2, axis=0))
+
+
+def test_force_along_path_is_eq_3_6():
+    k = ForceCoefficients(a=1.0, b=2.0, c=3.0, e=4.0, f=5.0, h=6.0)
+    # θ3 = 2, θ4 = 3: 4 + 4 + 27 + 12 + 30 + 6 = 83.
+    assert force_along_path(k, np.array([2.0]), np.array([3.0])) == pytest.approx([83.0])
+
+
+def test_rotate_quarter_turn():
+    assert rotate(np.array([1.0, 0.0]), np.pi / 2) == pytest.approx([0.0, 1.0])
+
+
+H = np.array([[180.0, 12.0, 50.0], [-5.0, -210.0, 420.0], [1e-3, 2e-3, 1.0]])
+
+
+@given(st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3)), min_size=6, max_size=20,
+                unique=True))
+def test_fit_homography_recovers_a_known_one(points):
+    src = np.array(points)
+    spread = np.ptp(src, axis=0)
+    if np.min(spread) < 0.5:
+        return  # nearly collinear sets do not determine a homography
+    fitted = fit_homography(src, apply_homography(H, src))
+    if fitted is None:  # degenerate (e.g. collinear) sets are refused, not mis-fitted
+        return
+    probe = np.array([[0.3, -0.7], [1.5, 2.0]])
+    assert apply_homography(fitted, probe) == pytest.approx(apply_homography(H, probe), rel=1e-6)
+
+
+def test_fit_homography_needs_four_finite_pairs():
+    src = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [np.nan, 1.0], [1.0, 1.0]])
+    assert fit_homography(src[:4], apply_homography(H, src[:4])) is None
+    assert fit_homography(src, apply_homography(H, src)) is not None
+
+
+def test_apply_homography_keeps_nan():
+    out = apply_homography(H, np.array([[np.nan, 1.0], [0.0, 0.0]]))
+    assert np.isnan(out[0]).all() and out[1] == pytest.approx([50.0, 420.0])
+
+
+def test_view_mapping_fits_points_inside_with_y_down():
+    points = np.array([[0.0, 0.0], [2.0, 1.0], [np.nan, 5.0]])
+    matrix, (width, height) = fit_view_mapping(points, size_px=1000.0, margin=0.1)
+    px = apply_homography(matrix, points[:2])
+    assert px[0] == pytest.approx([100.0, height - 100.0])  # lowest point at the bottom
+    assert px[1] == pytest.approx([900.0, 100.0])  # highest at the top
+    assert width == 1000 and height == 600

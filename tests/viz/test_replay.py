@@ -1,0 +1,60 @@
+"""skijump replay: refusals, and the real viewer rendering headless where Vulkan exists."""
+
+import glob
+import os
+import shutil
+
+import cv2
+import numpy as np
+import pytest
+from viz_colours import both_figures_visible
+
+from skijump.pipeline.cli import main
+from skijump.viz import write_recording
+from skijump.viz.viewer import ViewerUnavailable, viewer_executable
+
+
+def test_replay_of_a_missing_file_names_it(tmp_path, capsys):
+    missing = tmp_path / "nope.rrd"
+    assert main(["replay", str(missing), "--screenshot", str(tmp_path / "x.png")]) == 1
+    err = capsys.readouterr().err
+    assert f"{missing}: expected a Rerun recording (.rrd), found no such file" in err
+
+
+def test_at_needs_screenshot(tmp_path, capsys):
+    assert main(["replay", str(tmp_path / "r.rrd"), "--at", "0.1"]) == 2
+    assert "--at needs --screenshot" in capsys.readouterr().err
+
+
+def test_web_and_screenshot_exclude_each_other(tmp_path):
+    assert main(["replay", "r.rrd", "--web", "--screenshot", "x.png"]) == 2
+
+
+def test_missing_viewer_is_reported(monkeypatch, tmp_path):
+    monkeypatch.setattr("sys.executable", str(tmp_path / "python"))
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    with pytest.raises(ViewerUnavailable, match="the Rerun viewer .* is not beside this Python"):
+        viewer_executable()
+
+
+def _vulkan_available():
+    icds = glob.glob("/usr/share/vulkan/icd.d/*.json") + glob.glob("/etc/vulkan/icd.d/*.json")
+    loader = any(os.path.exists(p) for p in glob.glob("/usr/lib/*/libvulkan.so.1"))
+    try:
+        viewer_executable()
+    except ViewerUnavailable:
+        return False
+    return bool(icds) and loader
+
+
+@pytest.mark.skipif(not _vulkan_available(), reason="needs the rerun viewer and a Vulkan driver "
+                    "(Debian: mesa-vulkan-drivers libvulkan1)")
+def test_headless_screenshot_shows_both_figures(records, tmp_path):
+    rrd = tmp_path / "recording.rrd"
+    write_recording(rrd, *records, strict=True)
+    png = tmp_path / "shots" / "replay.png"
+    assert main(["replay", str(rrd), "--screenshot", str(png), "--at", "0.15"]) == 0
+    image = cv2.cvtColor(cv2.imread(str(png)), cv2.COLOR_BGR2RGB)
+    assert image.shape[0] >= 480 and image.shape[1] >= 640
+    assert np.std(image) > 10  # not blank
+    assert both_figures_visible(image, minimum=400) == (True, True)
