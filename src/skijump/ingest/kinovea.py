@@ -41,8 +41,8 @@ def read_kinovea_text(path: str | Path, *, name: str | None = None
         Label → array of shape ``(k, 3)``: time [s], x, y (units as set in
         Kinovea; the export does not say which).
     metadata : dict
-        ``labels`` in file order, ``sample_counts``, ``rate_hz`` (from the
-        median time step).
+        ``labels`` in file order, ``sample_counts``, ``rate_hz`` (samples
+        over the time spanned).
     """
     path = Path(path)
     label = name or str(path)
@@ -78,10 +78,11 @@ def read_kinovea_text(path: str | Path, *, name: str | None = None
     if not tracks:
         raise DataFileError("expected at least one '# label' block, found none", file=label)
     data = {k: np.array(v, dtype=np.float64).reshape(-1, 3) for k, v in tracks.items()}
-    steps = np.concatenate([np.diff(v[:, 0]) for v in data.values() if len(v) > 1] or
-                           [np.array([np.nan])])
+    # The export truncates times to 1 ms, so the rate comes from the whole span.
+    spans = [(len(v) - 1, v[-1, 0] - v[0, 0]) for v in data.values() if len(v) > 1]
+    steps, span = (sum(a) for a in zip(*spans, strict=True)) if spans else (0, 0.0)
     metadata = {"labels": tuple(data), "sample_counts": {k: len(v) for k, v in data.items()},
-                "rate_hz": float(1.0 / np.median(steps))}
+                "rate_hz": float(steps / span) if span > 0 else float("nan")}
     return data, metadata
 
 

@@ -157,7 +157,15 @@ def _consecutive_frames(frame: NDArray[np.float64], *, file: str, lines: list[in
 def _label_map(request: PointsRequest, *, default: Callable[[str], str | int]
                ) -> dict[str, str | int]:
     mapping = dict(request.landmarks) if request.landmarks else {}
-    return {lm: mapping.get(lm, default(lm)) for lm in LANDMARKS}
+    full = {lm: mapping.get(lm, default(lm)) for lm in LANDMARKS}
+    seen: dict[str | int, str] = {}
+    for lm, label in full.items():
+        if label in seen:
+            raise ConfigError(f"{label!r} is already the label of {seen[label]!r}: each "
+                              f"landmark needs its own point", file=request.settings_file,
+                              location=f"film.landmarks.{lm}")
+        seen[label] = lm
+    return full
 
 
 # --- wide CSV -----------------------------------------------------------------------------------
