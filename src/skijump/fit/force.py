@@ -47,8 +47,9 @@ logger = logging.getLogger(__name__)
 
 #: Condition number of the standardised design above which the quadratic is
 #: reported as poorly determined (points too close to one path). A spread
-#: cloud of (θ3, θ4) gives ~10; a gently curved single path 10³–10⁵.
-POORLY_DETERMINED_CONDITION = 1.0e3
+#: cloud of (θ3, θ4) gives ~5, a take-off whose hip lags its knee clearly
+#: 10³, a nearly straight path 10⁴ and more, a straight one ∞.
+POORLY_DETERMINED_CONDITION = 1.0e4
 
 
 @dataclass(frozen=True)

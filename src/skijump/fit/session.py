@@ -96,10 +96,18 @@ def _cutoff(session: Session, points: NDArray[np.float64]) -> tuple[float, str]:
     return analysis.cutoff_hz, "residual analysis (Winter)"
 
 
-def force_samples(kinematics: Kinematics, start_s: float, end_s: float) -> ForceSamples:
-    """Synced (θ3, θ4, F) samples: the film frames in the take-off with a valid force."""
+def force_samples(kinematics: Kinematics, start_s: float, end_s: float, *,
+                  fps: float) -> ForceSamples:
+    """Synced (θ3, θ4, F) samples: film frames in the take-off with a valid force.
+
+    A frame's force is the plate's mean over the frame (see
+    :func:`~skijump.fit.kinematics.resample_to_film`), so frames within half a
+    frame of the start or end, whose mean mixes loaded and unloaded
+    samples, are left out.
+    """
     t = kinematics.time_s
-    keep = (t >= start_s) & (t <= end_s) & np.isfinite(kinematics.force_n)
+    half = 0.5 / fps
+    keep = (t >= start_s + half) & (t <= end_s - half) & np.isfinite(kinematics.force_n)
     return ForceSamples(kinematics.posture_rad[keep, 1], kinematics.posture_rad[keep, 2],
                         kinematics.force_n[keep], t[keep])
 
@@ -211,7 +219,7 @@ def fit_session(session: Session, /) -> FitResult:
                             com_m=com, com_velocity_mps=velocity, force_n=force_on_film,
                             position_m=points)
 
-    samples = force_samples(kinematics, events.start_s, events.end_s)
+    samples = force_samples(kinematics, events.start_s, events.end_s, fps=fps)
     report = _fit_force(session, samples)
     extrapolated = _extrapolation_warning(samples, settings.final_posture_rad)
     if extrapolated is not None:

@@ -1,0 +1,96 @@
+"""Gap bridging, the zero-lag filter and Winter's residual analysis."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skijump.fit.filtering import (
+    Gap,
+    bridge_gaps,
+    butter_lowpass,
+    find_gaps,
+    min_filter_length,
+    residual_analysis,
+)
+
+
+@given(value=st.floats(-1e3, 1e3), n=st.integers(min_filter_length(), 200),
+       cutoff=st.floats(1.0, 40.0))
+@settings(max_examples=30, deadline=None)
+def test_a_constant_passes_the_filter_unchanged(value, n, cutoff):
+    x = np.full((n, 3), value)
+    np.testing.assert_allclose(butter_lowpass(x, 200.0, cutoff_hz=cutoff), x, rtol=1e-12,
+                               atol=1e-9 * max(1.0, abs(value)))
+
+
+def test_a_slow_sine_passes_and_fast_noise_is_removed():
+    t = np.arange(400) / 200.0
+    slow = np.sin(2 * np.pi * 2.0 * t)
+    fast = 0.2 * np.sin(2 * np.pi * 60.0 * t)
+    out = butter_lowpass(slow + fast, 200.0, cutoff_hz=10.0)
+    # Zero lag: the 2 Hz wave comes back in phase, amplitude within 0.1 %.
+    np.testing.assert_allclose(out[50:-50], slow[50:-50], atol=2e-3)
+
+
+def test_min_filter_length_is_what_scipy_needs():
+    n = min_filter_length(order=2)
+    butter_lowpass(np.zeros(n), 100.0, cutoff_hz=10.0)
+    with pytest.raises(ValueError, match="padlen"):
+        butter_lowpass(np.zeros(n - 1), 100.0, cutoff_hz=10.0)
+
+
+def test_find_gaps_reports_runs_inclusive():
+    mask = np.array([1, 0, 0, 1, 1, 1, 0, 1], dtype=bool)
+    assert find_gaps(mask) == [Gap(0, 0), Gap(3, 5), Gap(7, 7)]
+    assert [g.length for g in find_gaps(mask)] == [1, 3, 1]
+
+
+def test_bridge_gaps_recovers_a_cubic_exactly():
+    t = np.arange(30, dtype=float)
+    x = np.stack([0.01 * t**3 - t, 2.0 + 0.5 * t], axis=-1)
+    holed = x.copy()
+    holed[10:14] = np.nan
+    holed[20, 1] = np.nan  # one coordinate missing counts as the point missing
+    filled, too_long = bridge_gaps(holed, max_gap=4)
+    assert too_long == []
+    np.testing.assert_allclose(filled, x, atol=1e-9)
+
+
+def test_bridge_gaps_leaves_long_gaps_and_reports_them():
+    x = np.arange(20, dtype=float)
+    x[5:11] = np.nan
+    filled, too_long = bridge_gaps(x, max_gap=5)
+    assert too_long == [Gap(5, 10)]
+    assert np.isnan(filled[5:11]).all()
+
+
+def test_bridge_gaps_needs_two_valid_samples():
+    x = np.full(10, np.nan)
+    x[3] = 1.0
+    with pytest.raises(ValueError, match="at least 2 valid samples, found 1"):
+        bridge_gaps(x, max_gap=20)
+
+
+def test_residual_analysis_finds_a_cutoff_between_signal_and_noise():
+    rng = np.random.default_rng(1)
+    fs = 200.0
+    t = np.arange(200) / fs
+    signal = np.stack([np.sin(2 * np.pi * f * t) for f in (1.0, 3.0, 5.0)], axis=-1)
+    noisy = signal + rng.normal(0.0, 0.01, signal.shape)
+    analysis = residual_analysis(noisy, fs)
+    # Content up to 5 Hz, white noise above: the cut-off lands just above the signal.
+    assert 5.0 < analysis.cutoff_hz < 20.0
+    # The intercept estimates the noise (σ = 0.01) to within 30 %.
+    assert analysis.noise_intercept == pytest.approx(0.01, rel=0.3)
+    filtered = butter_lowpass(noisy, fs, cutoff_hz=analysis.cutoff_hz)
+    # Better than the raw data (RMS error 0.01): 0.0063 here.
+    assert np.sqrt(np.mean((filtered - signal)[20:-20] ** 2)) < 0.0075
+
+
+def test_residual_analysis_of_noise_free_data_keeps_the_signal():
+    fs = 100.0
+    t = np.arange(100) / fs
+    x = np.sin(2 * np.pi * 4.0 * t)
+    analysis = residual_analysis(x, fs)
+    assert analysis.cutoff_hz > 4.0
