@@ -18,3 +18,4 @@ __all__ = [
     "read_kinovea_text",
     "read_kinovea_xml",
 ]
+from skijump.ingest.problem import read_problem as read_problem  # noqa: E402  (problem.toml)
