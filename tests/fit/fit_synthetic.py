@@ -34,10 +34,10 @@ TIME_EXPONENT = np.array([1.0, 1.0, 1.6, 1.0])
 
 
 def posture_at(time_s, *, start_s: float, duration_s: float, theta0_deg=THETA0_DEG,
-               thetat_deg=THETAT_DEG) -> np.ndarray:
+               thetat_deg=THETAT_DEG, time_exponent=TIME_EXPONENT) -> np.ndarray:
     """Cycloidal posture change over the take-off, constant before and after [rad]."""
     tau = np.clip((np.asarray(time_s) - start_s) / duration_s, 0.0, 1.0)
-    s = motion_law_fraction(tau[:, np.newaxis] ** TIME_EXPONENT)
+    s = motion_law_fraction(tau[:, np.newaxis] ** np.asarray(time_exponent))
     return np.radians(theta0_deg + s * (thetat_deg - theta0_deg))
 
 
@@ -65,6 +65,8 @@ def make_session(
     noise_m: float = 0.0,
     rate_hz: float = 1000.0,
     force_coefficients=TRUE_FORCE,
+    thetat_deg=THETAT_DEG,
+    time_exponent=TIME_EXPONENT,
     seed: int = 0,
     root: Path = Path("/synthetic/session"),
     **optimize,
@@ -76,7 +78,9 @@ def make_session(
     """
     frame = np.arange(first_frame, first_frame + frames)
     time = frame / fps
-    posture = posture_at(time, start_s=start_s, duration_s=duration_s)
+    law = dict(start_s=start_s, duration_s=duration_s, thetat_deg=thetat_deg,
+               time_exponent=time_exponent)
+    posture = posture_at(time, **law)
     ankle = np.stack([speed_mps * time, np.full_like(time, 0.1)], axis=-1)
     points = landmarks(posture, ankle)
     if noise_m:
@@ -85,7 +89,7 @@ def make_session(
                            1.0 / rate_hz)
     film_clock = plate_time - film_offset_s
     loaded = (film_clock >= start_s) & (film_clock <= start_s + duration_s)
-    p = posture_at(film_clock, start_s=start_s, duration_s=duration_s)
+    p = posture_at(film_clock, **law)
     normal = np.where(loaded, design_matrix(p[:, 1], p[:, 2]) @ np.asarray(force_coefficients),
                       0.0)
     film = FilmPoints(source=root / "film_points.csv", frame=frame, time_s=time, fps=fps,

@@ -51,6 +51,9 @@ logger = logging.getLogger(__name__)
 #: 10³, a nearly straight path 10⁴ and more, a straight one ∞.
 POORLY_DETERMINED_CONDITION = 1.0e4
 
+#: Spread of an angle [rad] below which it counts as still (rounding, not motion).
+STILL_RAD = 1.0e-6
+
 
 @dataclass(frozen=True)
 class ForceSamples:
@@ -161,7 +164,7 @@ def path_conditioning(knee_rad: ArrayLike, hip_rad: ArrayLike) -> float:
     if t3.size < 6:
         return float("inf")
     s3, s4 = np.std(t3), np.std(t4)
-    if s3 == 0 or s4 == 0:
+    if s3 < STILL_RAD or s4 < STILL_RAD:
         return float("inf")
     return float(np.linalg.cond(design_matrix((t3 - t3.mean()) / s3, (t4 - t4.mean()) / s4)))
 
@@ -267,8 +270,8 @@ def _standardised_solve(t3: NDArray[np.float64], t4: NDArray[np.float64],
     path) independent of units and offsets.
     """
     m3, m4 = t3.mean(), t4.mean()
-    s3 = np.std(t3) or 1.0
-    s4 = np.std(t4) or 1.0
+    s3 = np.std(t3) if np.std(t3) >= STILL_RAD else 1.0
+    s4 = np.std(t4) if np.std(t4) >= STILL_RAD else 1.0
     u, w = (t3 - m3) / s3, (t4 - m4) / s4
     big_a, big_b, big_c, big_e, big_f, big_h = np.linalg.lstsq(
         design_matrix(u, w), force, rcond=1e-10)[0]
