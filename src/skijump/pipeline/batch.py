@@ -66,6 +66,8 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 BATCH_CSV = "batch.csv"
+#: How long to try reaching a Dask scheduler before giving up [s].
+SCHEDULER_TIMEOUT_S = 20.0
 JOURNAL_NAME = ".skijump-batch.journal"
 #: OUTPUTS.md, ``batch.csv``.
 BATCH_COLUMNS: tuple[str, ...] = ("session_id", "status", "error", "input_hash",
@@ -255,7 +257,7 @@ def _run_dask(tasks: Sequence[SessionTask], task: Task, scheduler: str
     from distributed import as_completed as dask_completed
 
     try:
-        client = Client(scheduler, timeout="20s")
+        client = Client(scheduler, timeout=SCHEDULER_TIMEOUT_S)
     except (OSError, TimeoutError) as error:
         raise BatchError(f"could not connect to the Dask scheduler at {scheduler}: {error}"
                          ) from None
@@ -270,12 +272,12 @@ def _run_dask(tasks: Sequence[SessionTask], task: Task, scheduler: str
 def _result(future: Any, task: SessionTask) -> SessionOutcome:
     try:
         return future.result()
-    except Exception as error:  # the worker itself died (memory, signal): isolate it too
-        logger.error("%s: worker lost: %s", task.session_dir, error)
+    except Exception as error:  # the worker died (memory, signal) or could not start it
+        logger.error("%s: the worker failed: %s", task.session_dir, error)
         return SessionOutcome(session_id=task.session_id, session_dir=task.session_dir,
                               status=Status.FAILED,
-                              error=f"the worker running it died: {type(error).__name__}: "
-                                    f"{error}")
+                              error=f"the worker process failed running it: "
+                                    f"{type(error).__name__}: {error}")
 
 
 class BatchError(Exception):

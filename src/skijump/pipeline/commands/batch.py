@@ -72,11 +72,17 @@ def execute(args: argparse.Namespace) -> int:
     def started(total: int) -> None:
         bar.reset(total=total)
 
+    verbose = getattr(args, "verbose", False)
+
     def arrived(outcome) -> None:
         bar.update(1)
+        # One line per failure, also without a terminal: it is what a lab's log shows;
+        # with -v one line per session.
         if outcome.status is Status.FAILED:
-            # One line per failure, also without a terminal: it is what a lab's log shows.
             tqdm.write(f"failed: {outcome.session_id}: {outcome.error}", file=sys.stderr)
+        elif verbose:
+            tqdm.write(f"{outcome.status.value}: {outcome.session_id} "
+                       f"({outcome.seconds:.1f} s)", file=sys.stderr)
 
     try:
         with bar:
