@@ -186,3 +186,35 @@ def valid_spec(*, inclination_deg: float = 0.0, left: bool = False) -> SessionSp
              "calibration.csv": calibration_csv(),
              "force_plate.csv": force_plate_csv()}
     return SessionSpec(toml, files)
+
+
+def _xypts(image_up: np.ndarray) -> str:
+    header = ",".join(f"pt{i + 1}_cam1_{a}" for i in range(len(LANDMARKS)) for a in "XY")
+    rows = [",".join("NaN" if np.isnan(v) else f"{v:.4f}" for v in frame.ravel())
+            for frame in image_up]
+    return header + "\n" + "\n".join(rows) + "\n"
+
+
+HEIGHT_PX = 1000
+
+
+def dltdv_spec(*, shuffled: bool = False) -> tuple[SessionSpec, np.ndarray]:
+    """The valid session with its points as a DLTdv xypts.csv (y up), and the y-down image."""
+    spec = valid_spec()
+    truth = true_table_points(np.arange(FRAMES))
+    image = world_to_image(table_to_world(truth, inclination_deg=0.0, left=False))
+    image_up = image * [1, -1] + [0, HEIGHT_PX]  # DLTdv: y up from the image bottom
+    order = list(range(len(LANDMARKS)))
+    if shuffled:
+        order = order[::-1]
+    spec.files["xypts.csv"] = _xypts(image_up[:, order, :])
+    control = [line.split(",") for line in calibration_csv().splitlines()]
+    spec.files["calibration.csv"] = "\n".join(
+        [",".join(control[0])] + [f"{r[0]},{HEIGHT_PX - float(r[1]):.3f},{r[2]},{r[3]}"
+                                  for r in control[1:]]) + "\n"
+    spec.toml["film"].update(points="xypts.csv", points_format="dltdv")
+    if shuffled:
+        spec.toml["film"]["landmarks"] = {lm: order.index(k) + 1
+                                          for k, lm in enumerate(LANDMARKS)}
+    del spec.files["film_points.csv"]
+    return spec, image

@@ -13,17 +13,16 @@ from ingest_factory import (
     FORCE_RATE_HZ,
     FPS,
     FRAMES,
+    HEIGHT_PX,
     ORIGIN_PX,
     PX_PER_M,
-    calibration_csv,
+    dltdv_spec,
     force_samples,
-    table_to_world,
     true_table_points,
     valid_spec,
-    world_to_image,
 )
 
-from skijump.core.body import LANDMARKS, posture_from_landmarks
+from skijump.core.body import posture_from_landmarks
 from skijump.ingest import read_session
 from skijump.ingest.calibration import apply_homography
 
@@ -87,46 +86,16 @@ def test_scale_calibration(tmp_path):
     assert film.calibration.method == "scale"
 
 
-def _xypts(image_up: np.ndarray) -> str:
-    header = ",".join(f"pt{i + 1}_cam1_{a}" for i in range(len(LANDMARKS)) for a in "XY")
-    rows = [",".join("NaN" if np.isnan(v) else f"{v:.4f}" for v in frame.ravel())
-            for frame in image_up]
-    return header + "\n" + "\n".join(rows) + "\n"
-
-
-HEIGHT_PX = 1000
-
-
-def _dltdv_spec(*, shuffled: bool = False):
-    spec = valid_spec()
-    image = world_to_image(table_to_world(TRUTH, inclination_deg=0.0, left=False))
-    image_up = image * [1, -1] + [0, HEIGHT_PX]  # DLTdv: y up from the image bottom
-    order = list(range(len(LANDMARKS)))
-    if shuffled:
-        order = order[::-1]
-    spec.files["xypts.csv"] = _xypts(image_up[:, order, :])
-    control = [line.split(",") for line in calibration_csv().splitlines()]
-    spec.files["calibration.csv"] = "\n".join(
-        [",".join(control[0])] + [f"{r[0]},{HEIGHT_PX - float(r[1]):.3f},{r[2]},{r[3]}"
-                                  for r in control[1:]]) + "\n"
-    spec.toml["film"].update(points="xypts.csv", points_format="dltdv")
-    if shuffled:
-        spec.toml["film"]["landmarks"] = {lm: order.index(k) + 1
-                                          for k, lm in enumerate(LANDMARKS)}
-    del spec.files["film_points.csv"]
-    return spec, image
-
-
 @pytest.mark.parametrize("shuffled", [False, True])
 def test_dltdv(tmp_path, shuffled):
-    spec, _ = _dltdv_spec(shuffled=shuffled)
+    spec, _ = dltdv_spec(shuffled=shuffled)
     film = read_session(spec.write(tmp_path / "s")).film
     np.testing.assert_allclose(film.position_m, TRUTH, atol=TOL_M)
     assert film.image_px is None  # y up, and no video to say the image height
 
 
 def test_dltdv_with_video_gets_image_coordinates(tmp_path):
-    spec, image = _dltdv_spec()
+    spec, image = dltdv_spec()
     spec.toml["film"]["video"] = "film.mp4"
     root = spec.write(tmp_path / "s")
     writer = cv2.VideoWriter(str(root / "film.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), FPS,
