@@ -72,19 +72,22 @@ def image_of(points_m: np.ndarray) -> np.ndarray:
     return q
 
 
-def write_video(path: Path, frames: int) -> VideoSource:
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), FPS, IMAGE_SIZE)
+def write_video(path: Path, frames: int, size: tuple[int, int] = IMAGE_SIZE) -> VideoSource:
+    """A grey mp4 with the frame number in the corner."""
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), FPS, size)
     for k in range(frames):
-        image = np.full((IMAGE_SIZE[1], IMAGE_SIZE[0], 3), BACKGROUND_BGR, dtype=np.uint8)
-        cv2.putText(image, f"{k}", (10, 470), cv2.FONT_HERSHEY_SIMPLEX, 1.0, (200, 200, 200), 2)
+        image = np.full((size[1], size[0], 3), BACKGROUND_BGR, dtype=np.uint8)
+        cv2.putText(image, f"{k}", (10, size[1] - 10), cv2.FONT_HERSHEY_SIMPLEX, 1.0,
+                    (200, 200, 200), 2)
         writer.write(image)
     writer.release()
-    return VideoSource(path=path, frame_count=frames, fps=FPS, width_px=IMAGE_SIZE[0],
-                       height_px=IMAGE_SIZE[1])
+    return VideoSource(path=path, frame_count=frames, fps=FPS, width_px=size[0],
+                       height_px=size[1])
 
 
-def make_records(root: Path, *, video: bool = True, pixels: bool = True,
-                 frames: int = FRAMES) -> tuple[Session, FitResult, StagedSolution]:
+def make_records(root: Path, *, video: bool = True, pixels: bool = True, frames: int = FRAMES,
+                 image_size: tuple[int, int] = IMAGE_SIZE,
+                 ) -> tuple[Session, FitResult, StagedSolution]:
     frame = np.arange(frames)
     time_s = frame / FPS
     points, posture = filmed_points_m(frame)
@@ -99,7 +102,7 @@ def make_records(root: Path, *, video: bool = True, pixels: bool = True,
     force = ForceLog(source=root / "force.csv", time_s=plate_t,
                      normal_n=np.where(loaded, 1500.0, 0.0), tangential_n=np.zeros_like(plate_t),
                      valid=np.ones_like(plate_t, dtype=bool), rate_hz=1000.0)
-    video_source = write_video(root / "film.mp4", frames) if video else None
+    video_source = write_video(root / "film.mp4", frames, image_size) if video else None
     session = Session(
         session_id="synthetic", root=root,
         athlete=Athlete("Test", stature_m=1.75, body_mass_kg=66.0, ski_mass_kg=6.0),

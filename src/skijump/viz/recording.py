@@ -38,7 +38,7 @@ from skijump.core.records import FitResult, Session, StagedSolution
 from skijump.errors import ConfigError
 from skijump.viz.scene import BONES, FILMED_RGB, OPTIMAL_RGB, Scene, build_scene
 from skijump.viz.summary import summary_markdown
-from skijump.viz.video import encode_jpeg, iter_frames
+from skijump.viz.video import jpeg_frames
 
 __all__ = ["write_recording", "log_scene", "blueprint", "APPLICATION_ID"]
 
@@ -102,8 +102,7 @@ def _log_video(rec: rr.RecordingStream, scene: Scene, strict: bool) -> int:
             rows_of.setdefault(int(index), []).append(row)
     blobs: list[bytes] = []
     rows: list[int] = []
-    for index, image in iter_frames(view.video, view.video_index, scale=view.image_scale):
-        data = encode_jpeg(image)
+    for index, data in jpeg_frames(view.video, view.video_index, scale=view.image_scale):
         for row in rows_of[index]:
             blobs.append(data)
             rows.append(row)

@@ -8,7 +8,10 @@ and frames at film times need no seeking in the viewer.
 from __future__ import annotations
 
 import logging
+import os
+from collections import deque
 from collections.abc import Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import cv2
 import numpy as np
@@ -17,7 +20,7 @@ from numpy.typing import NDArray
 from skijump.core.records import VideoSource
 from skijump.errors import DataFileError
 
-__all__ = ["iter_frames", "read_frame", "encode_jpeg"]
+__all__ = ["iter_frames", "read_frame", "resize", "encode_jpeg", "jpeg_frames"]
 
 logger = logging.getLogger(__name__)
 
@@ -32,12 +35,13 @@ def _open(video: VideoSource) -> cv2.VideoCapture:
     return capture
 
 
-def _resize(image: NDArray[np.uint8], scale: float) -> NDArray[np.uint8]:
+def resize(image: NDArray[np.uint8], scale: float) -> NDArray[np.uint8]:
+    """``image`` scaled by ``scale`` (bilinear: several times faster than area averaging)."""
     if scale == 1.0:
         return image
     height, width = image.shape[:2]
     size = (int(round(width * scale)), int(round(height * scale)))
-    return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+    return cv2.resize(image, size, interpolation=cv2.INTER_LINEAR)
 
 
 def iter_frames(video: VideoSource, indices: NDArray[np.int64], *,
@@ -78,7 +82,7 @@ def iter_frames(video: VideoSource, indices: NDArray[np.int64], *,
             if not ok:
                 logger.warning("%s: could not decode frame %d", video.path, target)
                 return
-            yield int(target), _resize(image, scale)
+            yield int(target), resize(image, scale)
     finally:
         capture.release()
 
@@ -96,3 +100,28 @@ def encode_jpeg(image: NDArray[np.uint8], *, quality: int = JPEG_QUALITY) -> byt
     if not ok:  # pragma: no cover - OpenCV encodes any uint8 image
         raise RuntimeError("OpenCV failed to encode a JPEG frame")
     return data.tobytes()
+
+
+def _encode(image: NDArray[np.uint8], scale: float) -> bytes:
+    return encode_jpeg(resize(image, scale))
+
+
+def jpeg_frames(video: VideoSource, indices: NDArray[np.int64], *,
+                scale: float = 1.0) -> Iterator[tuple[int, bytes]]:
+    """The frames at ``indices`` as JPEG, decoded in order and encoded on worker threads.
+
+    OpenCV releases the GIL while it resizes and encodes, so encoding frame k
+    overlaps decoding frame k+1; a short queue bounds the decoded frames held
+    in memory. Yields ``(index, jpeg)`` in increasing index order.
+    """
+    workers = max(1, min(4, os.cpu_count() or 1))
+    pending: deque[tuple[int, Future[bytes]]] = deque()
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        for index, image in iter_frames(video, indices):
+            pending.append((index, pool.submit(_encode, image, scale)))
+            while len(pending) > 2 * workers:
+                done_index, future = pending.popleft()
+                yield done_index, future.result()
+        while pending:
+            done_index, future = pending.popleft()
+            yield done_index, future.result()

@@ -1,0 +1,76 @@
+"""How long ``write_recording`` takes for a 200-frame session with video (target: < 1 s).
+
+Run: ``python bench/viz_bench.py [--frames 200] [--size 1280x720] [--repeat 3]``.
+
+The session is the synthetic jump of the viz tests; its film is written here
+with film-grain noise, so JPEG re-encoding costs what a real film costs rather
+than what a flat grey frame costs. Imports and building the records are not
+timed; decoding, re-encoding, logging and writing the file are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "viz"))
+from viz_synthetic import FPS, make_records  # noqa: E402  (the tests' synthetic jump)
+
+from skijump.core.records import VideoSource  # noqa: E402
+from skijump.viz import write_posture_png, write_recording  # noqa: E402
+from skijump.viz.scene import build_scene  # noqa: E402
+
+
+def grainy_video(path: Path, frames: int, size: tuple[int, int]) -> VideoSource:
+    rng = np.random.default_rng(0)
+    base = np.tile(np.linspace(60, 200, size[0], dtype=np.float32), (size[1], 1))
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), FPS, size)
+    for _ in range(frames):
+        grain = rng.normal(0.0, 8.0, (size[1], size[0])).astype(np.float32)
+        grey = np.clip(base + grain, 0, 255).astype(np.uint8)
+        writer.write(cv2.cvtColor(grey, cv2.COLOR_GRAY2BGR))
+    writer.release()
+    return VideoSource(path, frames, FPS, size[0], size[1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=200)
+    parser.add_argument("--size", default="1280x720", help="video WIDTHxHEIGHT")
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    size = tuple(int(v) for v in args.size.split("x"))
+    with tempfile.TemporaryDirectory() as folder:
+        root = Path(folder)
+        session, fit, solution = make_records(root, video=False, frames=args.frames)
+        session = replace(session, video=grainy_video(root / "grain.mp4", args.frames, size))
+        scale = min(1.0, 1280 / max(size))
+        timings = {"build_scene": [], "write_recording": [], "write_posture_png": []}
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            build_scene(session, fit, solution)
+            t1 = time.perf_counter()
+            write_recording(root / "recording.rrd", session, fit, solution)
+            t2 = time.perf_counter()
+            write_posture_png(root / "posture.png", session, fit, solution)
+            t3 = time.perf_counter()
+            timings["build_scene"].append(t1 - t0)
+            timings["write_recording"].append(t2 - t1)
+            timings["write_posture_png"].append(t3 - t2)
+        megabytes = (root / "recording.rrd").stat().st_size / 1e6
+    print(f"{args.frames} frames, video {size[0]}x{size[1]} (logged at scale {scale:.2f}), "
+          f"recording {megabytes:.1f} MB")
+    for name, values in timings.items():
+        print(f"  {name:18s} best {min(values):.3f} s, median {np.median(values):.3f} s "
+              f"of {args.repeat}")
+
+
+if __name__ == "__main__":
+    main()
