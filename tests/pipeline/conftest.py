@@ -1,6 +1,3 @@
-import sys
-import types
-
 import pipeline_fakes
 import pytest
 
@@ -17,11 +14,4 @@ def fake_stages(monkeypatch):
                          (skijump.optimize, "solve"), (skijump.viz, "write_recording"),
                          (skijump.viz, "write_posture_png")):
         monkeypatch.setattr(module, name, getattr(pipeline_fakes, name), raising=False)
-    try:
-        import skijump.pipeline.results as results
-    except ImportError:
-        results = types.ModuleType("skijump.pipeline.results")
-        monkeypatch.setitem(sys.modules, "skijump.pipeline.results", results)
-    monkeypatch.setattr(results, "write_stages_csv", pipeline_fakes.write_stages_csv,
-                        raising=False)
     return pipeline_fakes

@@ -10,10 +10,8 @@ that long, for kill tests.
 from __future__ import annotations
 
 import os
-import sys
 import time
 import tomllib
-import types
 import zlib
 from pathlib import Path
 
@@ -119,10 +117,6 @@ def write_posture_png(path, session, fit, solution):
     Path(path).write_bytes(b"\x89PNG fake")
 
 
-def write_stages_csv(path, solution):
-    Path(path).write_text("stage\n" + "".join(f"{j}\n" for j in range(len(solution.time_s))))
-
-
 def install() -> None:
     """Put the stand-ins where :func:`~skijump.pipeline.session.run_session` looks."""
     import skijump.fit
@@ -135,13 +129,6 @@ def install() -> None:
     skijump.optimize.solve = solve
     skijump.viz.write_recording = write_recording
     skijump.viz.write_posture_png = write_posture_png
-    # The optimize helper's writer module may not exist yet: stand in for it then.
-    try:
-        import skijump.pipeline.results as results
-    except ImportError:
-        results = types.ModuleType("skijump.pipeline.results")
-        sys.modules["skijump.pipeline.results"] = results
-    results.write_stages_csv = write_stages_csv
 
 
 def fake_task(task):

@@ -60,6 +60,9 @@ def test_summary_compares_optimal_with_the_film_at_takeoff_end(session, tmp_path
         {"ankle": 90.0, "knee": 179.0, "hip": 146.0, "neck": 169.0})
     assert summary["input_hash"] == input_hash(session, settings={"results_format": 1})
     assert summary["software_version"] == skijump.__version__
+    # The solver's terms, as skijump optimize writes them.
+    assert (summary["stage_box"], summary["stages"]) == ("envelope", 9)
+    assert summary["max_optimality_gap_mps"] == 0.0
     assert outcome.speed_gain_mps == pytest.approx(summary["speed_gain_mps"])
 
 

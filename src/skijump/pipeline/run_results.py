@@ -17,6 +17,7 @@ import datetime as dt
 import io
 import json
 import math
+import textwrap
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -29,7 +30,13 @@ from numpy.typing import NDArray
 from skijump import __version__
 from skijump.core.atomic import write_text_atomic
 from skijump.core.body import POSTURE_KEYS, SEGMENTS, posture_to_degrees_dict
-from skijump.core.records import FitResult, Kinematics, Session, StagedSolution
+from skijump.core.records import (
+    FitResult,
+    Kinematics,
+    Session,
+    StagedSolution,
+    TakeoffProblem,
+)
 from skijump.core.settings import FRONTAL_AREA_KEYS, INERTIA_KEYS
 
 __all__ = [
@@ -39,6 +46,7 @@ __all__ = [
     "filmed_at",
     "write_kinematics_csv",
     "write_fit_json",
+    "summary_dict",
     "write_summary_json",
     "resolved_config",
     "write_config_toml",
@@ -226,9 +234,24 @@ def write_fit_json(path: str | Path, fit: FitResult) -> None:
     write_text_atomic(path, _json_text(fit_dict(fit)))
 
 
-def write_summary_json(path: str | Path, summary: SessionSummary) -> None:
+def summary_dict(summary: SessionSummary, problem: TakeoffProblem,
+                 solution: StagedSolution) -> dict[str, Any]:
+    """What ``summary.json`` holds: the headline and the solver's terms.
+
+    The keys of ``skijump optimize``'s summary (the solver settings, the largest
+    optimality gap and momentum residual) with the filmed values filled in.
+    """
+    from skijump.pipeline.results import optimize_summary
+
+    solver = optimize_summary(summary.session_id, problem, solution,
+                              input_hash=summary.input_hash)
+    return solver | summary.as_dict()
+
+
+def write_summary_json(path: str | Path, summary: SessionSummary, problem: TakeoffProblem,
+                       solution: StagedSolution) -> None:
     """``summary.json``: the headline, with the software version and the input hash."""
-    write_text_atomic(path, _json_text(summary.as_dict()))
+    write_text_atomic(path, _json_text(summary_dict(summary, problem, solution)))
 
 
 # --- the resolved configuration ------------------------------------------------------------
@@ -321,7 +344,8 @@ def write_config_toml(path: str | Path, session: Session, fit: FitResult) -> Non
         f"# {session.root}. Written by skijump {__version__}.",
     ]
     if autos:
-        header.append("# Found by fit, not given: " + ", ".join(autos) + " (see fit.json).")
+        found = "Found by fit, not given (see fit.json): " + "; ".join(autos) + "."
+        header += ["# " + line for line in textwrap.wrap(found, 88)]
     write_text_atomic(path, "\n".join(header) + "\n\n" + to_toml(resolved_config(session, fit)))
 
 

@@ -320,11 +320,12 @@ def run_session(
         viz.write_posture_png(staged / "posture.png", session, fitted, solution)
         step("results")
         summary = summarise(session, fitted, solution, input_hash=digest)
-        write_stages_csv(staged / "stages.csv", solution)
+        write_stages_csv(solution, staged / "stages.csv")
         write_kinematics_csv(staged / "kinematics.csv", fitted.kinematics)
         write_fit_json(staged / "fit.json", fitted)
         write_config_toml(staged / "config.toml", session, fitted)
-        write_summary_json(staged / "summary.json", summary)  # last: marks the folder complete
+        # Last: a summary.json marks the folder complete (see current_summary).
+        write_summary_json(staged / "summary.json", summary, fitted.problem, solution)
         _publish(staged, final)
     seconds = time.perf_counter() - started
     logger.info("%s: done in %.2f s, results in %s", session.session_id, seconds, final)

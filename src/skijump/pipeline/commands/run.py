@@ -67,11 +67,11 @@ def headline(summary: SessionSummary, results_dir: Path) -> str:
                             for joint, d in summary.posture_differences_deg())
     rows = [
         f"{summary.session_id}: optimal take-off ({summary.method})",
-        f"  {'':28s}{'filmed':>9s}{'optimal':>9s}",
-        f"  {'speed at take-off [m/s]':28s}{summary.filmed_final_speed_mps:9.2f}"
-        f"{summary.final_speed_mps:9.2f}   ({_signed(summary.speed_gain_mps, 2)} m/s)",
-        f"  {'take-off angle [deg]':28s}{summary.filmed_takeoff_angle_deg:9.2f}"
-        f"{summary.takeoff_angle_deg:9.2f}",
+        f"  {'':28s}{'filmed':>8s} {'optimal':>8s}",
+        f"  {'speed at take-off [m/s]':28s}{summary.filmed_final_speed_mps:8.2f} "
+        f"{summary.final_speed_mps:8.2f}   ({_signed(summary.speed_gain_mps, 2)} m/s)",
+        f"  {'take-off angle [deg]':28s}{summary.filmed_takeoff_angle_deg:8.2f} "
+        f"{summary.takeoff_angle_deg:8.2f}",
         f"  posture at take-off, optimal - filmed [deg]: {differences}",
         f"results: {results_dir}",
         f"replay:  skijump replay {results_dir / 'recording.rrd'}",
