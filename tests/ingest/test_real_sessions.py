@@ -7,7 +7,7 @@ import pytest
 from ingest_factory import SessionSpec, valid_spec
 
 from skijump.core.body import LANDMARKS
-from skijump.errors import DataFileError
+from skijump.errors import ConfigError, DataFileError
 from skijump.ingest import read_c3d_markers, read_c3d_platforms, read_session
 
 QUALISYS_LANDMARKS = {"ski_tip": "R_FM1", "ski_tail": "R_FCC", "ankle": "R_FAL",
@@ -92,3 +92,62 @@ def test_kinovea_text_session_needs_a_track_per_landmark(real_file, tmp_path):
     with pytest.raises(DataFileError, match=r"pas_camera_01\.txt: track labels: no track "
                                             r"labelled 'ankle' \(for landmark 'ankle'"):
         read_session(spec.write(tmp_path / "kinovea-text"))
+
+
+def _qualisys(real_file, **film_changes) -> SessionSpec:
+    path = real_file("c3d/Qualisys.c3d")
+    film = {"points": str(path), "points_format": "c3d", "plane": ["x", "z"],
+            "landmarks": dict(QUALISYS_LANDMARKS)}
+    film.update(film_changes)
+    return _spec_with(film, {"log": str(path), "log_format": "c3d", "platform": 0})
+
+
+@pytest.mark.parametrize(("change", "error", "pattern"), [
+    ({"fps": 100.0}, ConfigError, r"session\.toml: film\.fps: says 100 fps but .*Qualisys\.c3d "
+                                  r"was recorded at 200 Hz"),
+    ({"units": "m"}, ConfigError, r"film\.units: says 'm' but .*Qualisys\.c3d \(POINT:UNITS\) "
+                                  r"says 'mm'"),
+    ({"landmarks": {"ankle": "RANK"}}, DataFileError,
+     r"Qualisys\.c3d: marker labels: no marker labelled 'RANK' \(for landmark 'ankle'"),
+    ({"landmarks": {"ankle": "R_FLE"}}, ConfigError,
+     r"film\.landmarks\.knee: 'R_FLE' is already the label of 'ankle'"),
+    ({"plane": ["x", "x"]}, ConfigError, r"film\.plane: expected two different axes"),
+])
+def test_c3d_session_errors(real_file, tmp_path, change, error, pattern):
+    spec = _qualisys(real_file)
+    if "landmarks" in change:
+        spec.toml["film"]["landmarks"].update(change.pop("landmarks"))
+    spec.toml["film"].update(change)
+    with pytest.raises(error, match=pattern):
+        read_session(spec.write(tmp_path / "s"))
+
+
+def test_c3d_platform_out_of_range(real_file, tmp_path):
+    spec = _qualisys(real_file)
+    spec.toml["force_plate"]["platform"] = 2
+    with pytest.raises(ConfigError, match=r"force_plate\.platform: expected a platform index "
+                                          r"0\.\.1 \(.*Qualisys\.c3d has 2\), found 2"):
+        read_session(spec.write(tmp_path / "s"))
+
+
+def test_damaged_c3d_is_refused(real_file, tmp_path):
+    damaged = tmp_path / "cut.c3d"
+    damaged.write_bytes(real_file("c3d/Eb015pi.c3d").read_bytes()[:3000])
+    with pytest.raises(DataFileError, match=r"cut\.c3d: not a readable C3D file"):
+        read_c3d_markers(damaged)
+
+
+def test_mot_column_missing(real_file, tmp_path):
+    spec = _spec_with(
+        {"points": str(real_file("opensim/subject01_walk1.trc")), "points_format": "trc",
+         "plane": ["x", "y"], "landmarks": dict(zip(LANDMARKS, ["R.Toe.Tip", "R.Heel",
+                                                                "R.Midfoot.Lat", "R.Shank.Upper",
+                                                                "R.Thigh.Upper", "R.Acromium",
+                                                                "R.Elbow", "R.Wrist.Lat",
+                                                                "Top.Head"], strict=True))},
+        {"log": str(real_file("opensim/subject01_walk1_grf.mot")), "log_format": "mot",
+         "normal_column": "Fz"})
+    with pytest.raises(ConfigError, match=r"force_plate\.normal_column: .*subject01_walk1_grf"
+                                          r"\.mot has no column 'Fz' \(it has time, "
+                                          r"ground_force_vx"):
+        read_session(spec.write(tmp_path / "s"))
