@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from skijump.core.settings import Athlete, InertiaSource, Sex
 from skijump.fit.anthropometry import (
@@ -34,6 +36,16 @@ def test_regression_reproduces_zatsiorskys_mean_subject(row):
     mass, inertia = zatsiorsky_regression(segment, body_mass_kg=73.0, stature_m=1.741)
     assert mass == pytest.approx(float(row["mass_kg"]), rel=0.015)
     assert inertia == pytest.approx(float(row["I_trans_kgcm2"]) * 1e-4, rel=0.015)
+
+
+@given(st.lists(st.tuples(st.floats(0.1, 10.0), st.floats(-1.0, 1.0), st.floats(0.0, 0.5)),
+                min_size=1, max_size=5), st.floats(-2.0, 2.0))
+def test_combined_inertia_does_not_depend_on_where_the_axis_starts(parts, shift):
+    mass, com, inertia = (np.array(c) for c in zip(*parts, strict=True))
+    m0, c0, i0 = combine_parts(mass, com, inertia)
+    m1, c1, i1 = combine_parts(mass, com + shift, inertia)
+    assert (m1, c1 - shift, i1) == pytest.approx((m0, c0, i0), rel=1e-9, abs=1e-9)
+    assert i0 >= inertia.sum() - 1e-12  # the parallel-axis terms only add
 
 
 def test_parallel_axis_of_two_point_masses():
@@ -83,8 +95,9 @@ def test_women_get_de_leva_when_the_regression_is_asked_for(caplog):
 def test_film_lengths_and_explicit_inertias_win():
     film = np.array([2.0, 0.45, np.nan, 0.52, np.nan, np.nan, np.nan])
     paper = [0.075, 0.229, 0.997, 0.016, 0.027, 0.042]
-    segments, table = segment_parameters(PAPER_ATHLETE, film_length_m=film, inertia_kgm2=paper,
-                                         arm_offset_rad=[3.0, 3.1], ski_com_m=[0.1, -0.05])
+    table = table_segments(PAPER_ATHLETE)
+    segments = segment_parameters(PAPER_ATHLETE, table, film_length_m=film, inertia_kgm2=paper,
+                                  arm_offset_rad=[3.0, 3.1], ski_com_m=[0.1, -0.05])
     assert segments.length_m[[0, 1, 3]] == pytest.approx([2.0, 0.45, 0.52])
     assert segments.length_m[2] == pytest.approx(table.length_m[2])
     assert segments.inertia_kgm2[1:] == pytest.approx(paper)

@@ -271,22 +271,21 @@ def table_segments(athlete: Athlete, *, source: InertiaSource = InertiaSource.RE
 
 def segment_parameters(
     athlete: Athlete,
+    table: TableSegments,
     *,
-    source: InertiaSource = InertiaSource.REGRESSION,
     film_length_m: ArrayLike | None = None,
     inertia_kgm2: ArrayLike | None = None,
     arm_offset_rad: ArrayLike = (np.pi, np.pi),
     ski_com_m: ArrayLike = (0.0, 0.0),
-) -> tuple[SegmentParameters, TableSegments]:
+) -> SegmentParameters:
     """The :class:`SegmentParameters` of a session's athlete.
 
     Parameters
     ----------
     athlete
-        Stature, body and ski masses, sex.
-    source
-        Table for masses and inertias (see :func:`table_segments`); for
-        ``EXPLICIT`` the default regression supplies masses and positions.
+        Body and ski masses.
+    table
+        The table's bodies, from :func:`table_segments`.
     film_length_m
         Lengths of B1..B7 measured on the film [m], shape ``(7,)``; NaN where
         the film has none (the table's stature proportion is used).
@@ -299,11 +298,9 @@ def segment_parameters(
 
     Returns
     -------
-    SegmentParameters, TableSegments
-        The parameters, and the table they came from.
+    SegmentParameters
+        B1 holds the skis and the feet; the masses add up to body + skis.
     """
-    table = table_segments(athlete, source=InertiaSource.REGRESSION
-                           if source is InertiaSource.EXPLICIT else source)
     length = np.array(table.length_m)
     if film_length_m is not None:
         film = np.asarray(film_length_m, dtype=np.float64)
@@ -315,8 +312,7 @@ def segment_parameters(
     if inertia_kgm2 is not None:
         inertia[1:] = np.asarray(inertia_kgm2, dtype=np.float64)
     fraction = np.array(table.com_fraction)
-    fraction[0] = 0.5
-    parameters = SegmentParameters(mass_kg=mass, length_m=length, com_fraction=fraction,
-                                   inertia_kgm2=inertia, arm_offset_rad=arm_offset_rad,
-                                   ski_com_m=ski_com_m)
-    return parameters, table
+    fraction[0] = 0.5  # unused: B1's centre is ski_com_m
+    return SegmentParameters(mass_kg=mass, length_m=length, com_fraction=fraction,
+                             inertia_kgm2=inertia, arm_offset_rad=arm_offset_rad,
+                             ski_com_m=ski_com_m)

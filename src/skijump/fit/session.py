@@ -196,12 +196,12 @@ def fit_session(session: Session, /) -> FitResult:
                        f"{events.end_s:.4f} s", file=film.source, location="take-off window")
 
     source = settings.inertia
+    # Explicit inertias: the default table still gives the masses and positions.
     table = table_segments(athlete, source=InertiaSource.REGRESSION
                            if source is InertiaSource.EXPLICIT else source)
-    offsets = arm_offsets(points[window])
-    segments, table = segment_parameters(
-        athlete, source=source, film_length_m=segment_lengths(points[window]),
-        inertia_kgm2=settings.inertia_kgm2, arm_offset_rad=offsets,
+    segments = segment_parameters(
+        athlete, table, film_length_m=segment_lengths(points[window]),
+        inertia_kgm2=settings.inertia_kgm2, arm_offset_rad=arm_offsets(points[window]),
         ski_com_m=ski_com_offset(points[window], ski_mass_kg=athlete.ski_mass_kg,
                                  feet_mass_kg=table.mass_kg[0]))
     inertia_table = table.name
