@@ -195,6 +195,11 @@ def _log_stages(rec: rr.RecordingStream, scene: Scene, strict: bool) -> None:
     rec.reset_time()
 
 
+def _both(*patterns: str) -> list[str]:
+    """Blueprint contents: each pattern for the filmed and the optimal series."""
+    return [f"+ {p.format(who)}" for p in patterns for who in ("filmed", "optimal")]
+
+
 def blueprint(scene: Scene) -> rrb.Blueprint:
     """The default layout: film and metres views on top, the curves below, summary at the side."""
     width, height = scene.view.size_px
@@ -211,9 +216,10 @@ def blueprint(scene: Scene) -> rrb.Blueprint:
             rrb.Horizontal(
                 # v2 is a tenth of v1: on one axis it would lie flat on zero.
                 rrb.TimeSeriesView(origin="/curves/velocity", name="Speed v and v1 [m/s]",
-                                   contents=["+ /curves/velocity/*/v", "+ /curves/velocity/*/v1"]),
+                                   contents=_both("/curves/velocity/{}/v",
+                                                  "/curves/velocity/{}/v1")),
                 rrb.TimeSeriesView(origin="/curves/velocity", name="v2, off the table [m/s]",
-                                   contents="+ /curves/velocity/*/v2"),
+                                   contents=_both("/curves/velocity/{}/v2")),
                 rrb.TimeSeriesView(origin="/curves/posture", name="Posture [deg]"),
                 rrb.TimeSeriesView(origin="/curves/force", name="Normal force [N]"),
             ),

@@ -23,8 +23,9 @@ __all__ = ["ViewerUnavailable", "viewer_executable", "open_viewer", "screenshot"
 
 logger = logging.getLogger(__name__)
 
-#: Seconds to let the headless viewer settle after the warm-up frame (layout, fonts, images).
-SETTLE_S = 3.0
+#: Seconds to let the headless viewer settle after the warm-up frame: layout, images, and
+#: the start-up notice ("Headless viewer running at …"), which covers a view for ~5 s.
+SETTLE_S = 5.0
 #: Seconds to wait for the recording to finish loading in the viewer.
 LOAD_TIMEOUT_S = 30.0
 
