@@ -34,7 +34,8 @@ from skijump.ingest._text import parse_table, read_text
 from skijump.ingest.c3d import read_c3d_platforms
 from skijump.ingest.opensim import read_mot
 
-__all__ = ["LogFormat", "ForceRequest", "FORCE_READERS", "read_force_log", "read_force_csv"]
+__all__ = ["LogFormat", "ForceRequest", "ForceColumns", "FORCE_READERS", "read_force_log",
+           "read_force_csv"]
 
 logger = logging.getLogger(__name__)
 
@@ -66,7 +67,9 @@ class ForceRequest:
 
 
 @dataclass(frozen=True)
-class _Columns:
+class ForceColumns:
+    """The raw columns of a log [s, N, N] as the file gives them, before sign and flags."""
+
     time_s: NDArray[np.float64]
     normal_n: NDArray[np.float64]
     tangential_n: NDArray[np.float64]
@@ -77,7 +80,7 @@ def _uniform_time(count: int, rate_hz: float) -> NDArray[np.float64]:
     return np.arange(count) / rate_hz
 
 
-def read_force_csv(request: ForceRequest) -> _Columns:
+def read_force_csv(request: ForceRequest) -> ForceColumns:
     """A lab CSV: header block, ``#`` comments, named columns in N, ``time_s`` or a rate."""
     table = parse_table(read_text(request.path, name=request.name), file=request.name,
                         header_contains=(request.normal_column,))
@@ -98,7 +101,7 @@ def read_force_csv(request: ForceRequest) -> _Columns:
     else:
         raise ConfigError(f"required key is missing ({request.name} has no time_s column)",
                           file=request.settings_file, location="force_plate.rate_hz")
-    return _Columns(time, normal, tangential, f"column {request.normal_column!r}")
+    return ForceColumns(time, normal, tangential, f"column {request.normal_column!r}")
 
 
 def _check_time(time: NDArray[np.float64], *, file: str, lines: list[int] | None,
@@ -124,7 +127,7 @@ def _platform_axis(request: ForceRequest, key: str, value: str) -> int:
                           location=f"force_plate.{key}") from None
 
 
-def _read_c3d(request: ForceRequest) -> _Columns:
+def _read_c3d(request: ForceRequest) -> ForceColumns:
     platforms, meta = read_c3d_platforms(request.path, name=request.name)
     if not 0 <= request.platform < len(platforms):
         raise ConfigError(f"expected a platform index 0..{len(platforms) - 1} "
@@ -137,11 +140,11 @@ def _read_c3d(request: ForceRequest) -> _Columns:
         if request.tangential_column else np.full_like(normal, np.nan)
     rate = meta["analog_rate_hz"]
     time = (meta["first_analog_frame"] + np.arange(len(normal))) / rate
-    return _Columns(time, normal, tangential,
+    return ForceColumns(time, normal, tangential,
                     f"platform {request.platform} {request.normal_column}")
 
 
-def _read_mot(request: ForceRequest) -> _Columns:
+def _read_mot(request: ForceRequest) -> ForceColumns:
     data, meta = read_mot(request.path, name=request.name)
     if meta["time_column"] is None:
         raise DataFileError("expected a 'time' column, found none", file=request.name,
@@ -160,18 +163,18 @@ def _read_mot(request: ForceRequest) -> _Columns:
     normal = data[request.normal_column].to_numpy()
     tangential = data[request.tangential_column].to_numpy() if request.tangential_column \
         else np.full_like(normal, np.nan)
-    return _Columns(time, normal, tangential, f"column {request.normal_column!r}")
+    return ForceColumns(time, normal, tangential, f"column {request.normal_column!r}")
 
 
 #: ``force_plate.log_format`` → reader of the raw columns.
-FORCE_READERS: dict[LogFormat, Callable[[ForceRequest], _Columns]] = {
+FORCE_READERS: dict[LogFormat, Callable[[ForceRequest], ForceColumns]] = {
     LogFormat.CSV: read_force_csv,
     LogFormat.C3D: _read_c3d,
     LogFormat.MOT: _read_mot,
 }
 
 
-def _check_loading(columns: _Columns, valid: NDArray[np.bool_], request: ForceRequest) -> None:
+def _check_loading(columns: ForceColumns, valid: NDArray[np.bool_], request: ForceRequest) -> None:
     """The log must load above the threshold and unload after loading."""
     normal = np.where(valid, columns.normal_n, np.nan)
     loaded = normal >= request.threshold_n
@@ -209,7 +212,7 @@ def read_force_log(log_format: LogFormat, request: ForceRequest) -> ForceLog:
             valid &= np.abs(normal) < request.saturation_n
             if request.tangential_column:
                 valid &= np.abs(tangential) < request.saturation_n
-    columns = _Columns(columns.time_s, normal, tangential, columns.location)
+    columns = ForceColumns(columns.time_s, normal, tangential, columns.location)
     _check_loading(columns, valid, request)
     time = columns.time_s
     rate = float((len(time) - 1) / (time[-1] - time[0]))

@@ -31,6 +31,10 @@ from skijump.core.records import (
 )
 from skijump.core.settings import (
     MISSING,
+    Aerodynamics,
+    Athlete,
+    Hill,
+    OptimizeSettings,
     TableReader,
     check_stage_count,
     parse_aerodynamics,
@@ -93,10 +97,10 @@ class SessionSettings:
     """Everything ``session.toml`` says, checked, before any data file is opened."""
 
     session_id: str
-    athlete: Any
-    hill: Any
-    aerodynamics: Any
-    optimize: Any
+    athlete: Athlete
+    hill: Hill
+    aerodynamics: Aerodynamics
+    optimize: OptimizeSettings
     points_format: PointsFormat
     points: PointsRequest
     video: str | None

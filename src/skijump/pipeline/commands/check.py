@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from skijump.core.records import Session
+from skijump.core.records import CalibrationReport, Session
 
 HELP = "validate a session folder and print what it holds, or the one error that stops it"
 DESCRIPTION = """\
@@ -34,6 +35,16 @@ def _seconds(value: float) -> str:
     return f"{value:.3f} s"
 
 
+#: ``CalibrationReport.method`` → how ``check`` describes it.
+_CALIBRATION_LINES: dict[str, Callable[[CalibrationReport], str]] = {
+    "homography": lambda r: (f"homography from {r.control_points} control points: reprojection "
+                             f"RMS {r.reprojection_rms_px:.3g} px, "
+                             f"{r.reprojection_rms_m * 1000:.3g} mm"),
+    "scale": lambda r: "plain scale and origin (no control points, no error to report)",
+    "none": lambda r: "none needed: points already in metres",
+}
+
+
 def summary_lines(session: Session) -> list[str]:
     """What ``skijump check`` prints for a valid session, one line per part."""
     film, force, athlete = session.film, session.force, session.athlete
@@ -45,16 +56,8 @@ def summary_lines(session: Session) -> list[str]:
         f"film         {film.source.name}: {digitised} landmarks ({', '.join(film.landmarks)}), "
         f"{len(film.frame)} frames ({film.frame[0]}..{film.frame[-1]}) at {film.fps:g} fps",
     ]
-    report = film.calibration
-    if report.method == "homography":
-        lines.append(f"calibration  homography from {report.control_points} control points: "
-                     f"reprojection RMS {report.reprojection_rms_px:.3g} px, "
-                     f"{report.reprojection_rms_m * 1000:.3g} mm")
-    elif report.method == "scale":
-        lines.append("calibration  plain scale and origin (no control points, no error to "
-                     "report)")
-    else:
-        lines.append("calibration  none needed: points already in metres")
+    lines.append("calibration  " + _CALIBRATION_LINES[film.calibration.method](
+        film.calibration))
     flagged = int(np.count_nonzero(~force.valid))
     peak = float(np.nanmax(np.where(force.valid, force.normal_n, np.nan)))
     tangential = "normal and tangential" if np.any(np.isfinite(force.tangential_n)) \
