@@ -312,12 +312,15 @@ def exact_momentum_coefficients(posture_rad: ArrayLike, segments: SegmentParamet
         jacobian[body] += fraction[body] * length[body] * np.outer(normal[body - 1],
                                                                    ANGLE_RATES[body - 1])
     mass = segments.mass_kg
+    spin = np.asarray(inertia_kgm2, dtype=np.float64) @ ANGLE_RATES
+    if mass.sum() == 0:
+        return spin
     rho = segment_com_positions(theta, segments)  # (7, 2), relative to the ankle
     rho_c = mass @ rho / mass.sum()
     jac_c = np.einsum("i,ijk->jk", mass, jacobian) / mass.sum()
     rel, jrel = rho - rho_c, jacobian - jac_c
     transfer = mass @ (rel[:, 0, None] * jrel[:, 1, :] - rel[:, 1, None] * jrel[:, 0, :])
-    return np.asarray(inertia_kgm2, dtype=np.float64) @ ANGLE_RATES + transfer
+    return spin + transfer
 
 
 def momentum_residual(coefficients: ArrayLike, posture_rad: ArrayLike,

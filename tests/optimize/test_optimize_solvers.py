@@ -1,0 +1,144 @@
+"""The solvers of NP(j): certified against exhaustive search, grid against brute force."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from conftest import perturbed
+
+from skijump.core.settings import MomentumModel, SolverMethod, StageBox
+from skijump.errors import OptimizeError
+from skijump.optimize import SOLVERS, solve
+from skijump.optimize.certified import solve_certified
+from skijump.optimize.grid import grid_axes, grid_tolerance, solve_grid
+from skijump.optimize.model import paper_momentum_coefficients
+from skijump.optimize.solve import MOMENTUM_MODELS
+from skijump.optimize.stage import StageProgram
+
+
+def _programs(problem, solution):
+    """NP(1..n) as met along ``solution`` (each from the previous row)."""
+    momentum = MOMENTUM_MODELS[problem.angular_momentum]
+    return [StageProgram.from_problem(problem, j, solution.posture_rad[j - 1],
+                                      solution.velocity_mps[j - 1],
+                                      momentum(problem, solution.posture_rad[j - 1]))
+            for j in range(1, problem.stages + 1)]
+
+
+def _exhaustive_best(program, points_per_axis=(48, 48, 24)):
+    """Best speed over a fine grid of (θ3, θ4, θ5) with θ2 solved from the constraint.
+
+    Every point it keeps meets the constraint exactly and lies in the box, so
+    the proved global optimum can be no worse than any of them.
+    """
+    w, prev = program.momentum_coefficients, program.previous_posture_rad
+    axes = [np.linspace(lo, hi, n) for lo, hi, n in
+            zip(program.lower_rad[1:], program.upper_rad[1:], points_per_axis, strict=True)]
+    t3, t4, t5 = (a.ravel() for a in np.meshgrid(*axes, indexing="ij"))
+    t2 = prev[0] - ((t3 - prev[1]) * w[1] + (t4 - prev[2]) * w[2] + (t5 - prev[3]) * w[3]) / w[0]
+    keep = (t2 >= program.lower_rad[0]) & (t2 <= program.upper_rad[0])
+    theta = np.stack([t2, t3, t4, t5], axis=-1)[keep]
+    return float(np.sqrt(program.speed_squared(theta)).max()) if theta.size else -np.inf
+
+
+@pytest.mark.parametrize("seed", [None, 1, 2, 3, 4, 5, 6])
+def test_certified_is_the_global_optimum_of_every_stage(paper_problem, seed):
+    problem = paper_problem if seed is None else perturbed(paper_problem, seed)
+    solution = solve(problem)
+    assert np.all(solution.optimality_gap_mps <= 1e-6)
+    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
+    for j, program in enumerate(_programs(problem, solution), start=1):
+        theta = solution.posture_rad[j]
+        assert np.all(theta >= program.lower_rad) and np.all(theta <= program.upper_rad)
+        best = _exhaustive_best(program)
+        achieved = solution.speed_mps[j]
+        assert achieved >= best - 1e-9, f"stage {j}: a feasible point beats the 'optimum'"
+        assert achieved - best < 2e-3, f"stage {j}: far above every grid point"
+
+
+def test_certified_is_global_with_the_exact_momentum(paper_problem):
+    problem = dataclasses.replace(perturbed(paper_problem, 11),
+                                  angular_momentum=MomentumModel.EXACT,
+                                  segments=paper_problem.segments)
+    solution = solve(problem)
+    assert np.all(solution.optimality_gap_mps <= 1e-6)
+    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
+    for j, program in enumerate(_programs(problem, solution), start=1):
+        assert solution.speed_mps[j] >= _exhaustive_best(program, (32, 32, 16)) - 1e-9
+
+
+def test_certified_of_a_box_that_is_one_point(paper_problem):
+    program = _programs(paper_problem, solve(paper_problem))[0]
+    pinned = dataclasses.replace(program, lower_rad=program.previous_posture_rad,
+                                 upper_rad=program.previous_posture_rad)
+    optimum = solve_certified(pinned)
+    np.testing.assert_allclose(optimum.posture_rad, program.previous_posture_rad)
+    assert optimum.gap_mps == 0.0
+
+
+def test_paper_example_final_state(paper_problem):
+    # MODEL.md: solved exactly, about 20.6 m/s at about 26 deg, θ5 never leaving θ5⁰
+    solution = solve(paper_problem)
+    assert solution.speed_mps[-1] == pytest.approx(20.5968, abs=1e-4)
+    assert np.degrees(solution.takeoff_angle_rad) == pytest.approx(26.03, abs=0.01)
+    np.testing.assert_allclose(solution.posture_rad[:, 3], paper_problem.initial_posture_rad[3])
+    assert solution.posture_rad.shape == (10, 4) and np.isnan(solution.lift_drag_ratio[0])
+
+
+def test_literal_box_without_a_feasible_point_names_the_stage_and_angles(paper_problem):
+    problem = dataclasses.replace(perturbed(paper_problem, 1), stage_box=StageBox.LITERAL)
+    with pytest.raises(OptimizeError, match=r"stage 8: no posture in the stage box meets the "
+                                            r"momentum constraint: over ankle .* deg, knee"):
+        solve(problem)
+
+
+def test_literal_box_when_feasible_keeps_inside_the_motion_law(paper_problem):
+    problem = dataclasses.replace(paper_problem, stage_box=StageBox.LITERAL)
+    solution = solve(problem)
+    assert np.all(solution.optimality_gap_mps <= 1e-6)
+    for j, program in enumerate(_programs(problem, solution), start=1):
+        assert np.all(solution.posture_rad[j] >= program.lower_rad)
+        assert np.all(solution.posture_rad[j] <= program.upper_rad)
+
+
+def _brute_force_grid(program, step_rad):
+    axes = grid_axes(program, step_rad)
+    theta = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=-1)
+    admitted = np.abs(program.residual(theta)) <= grid_tolerance(program, axes)
+    return float(program.speed_squared(theta[admitted]).max())
+
+
+@pytest.mark.parametrize("stage", [2, 5, 9])
+def test_grid_search_equals_brute_force_over_the_same_grid(paper_problem, stage):
+    program = _programs(paper_problem, solve(paper_problem))[stage - 1]
+    step = np.radians(1.0)
+    optimum = solve_grid(program, step_rad=step)
+    assert program.speed_squared(optimum.posture_rad) == pytest.approx(
+        _brute_force_grid(program, step), rel=1e-14)
+    assert np.isnan(optimum.gap_mps)
+
+
+def test_grid_meets_the_constraint_only_to_its_tolerance(paper_problem):
+    problem = dataclasses.replace(paper_problem, method=SolverMethod.GRID,
+                                  grid_step_rad=np.radians(1.0))
+    solution = solve(problem)
+    w = paper_momentum_coefficients(problem.inertia_kgm2)
+    assert np.all(np.abs(solution.momentum_residual) <= 0.5 * np.abs(w).sum() * np.radians(1))
+    assert np.max(np.abs(solution.momentum_residual)) > 1e-3  # it does not meet it exactly
+    assert np.all(np.isnan(solution.optimality_gap_mps[1:]))
+    assert solution.method is SolverMethod.GRID
+
+
+def test_grid_axes_include_both_ends_with_steps_no_longer_than_asked(paper_problem):
+    program = _programs(paper_problem, solve(paper_problem))[4]
+    for axis, lo, hi in zip(grid_axes(program, np.radians(0.5)), program.lower_rad,
+                            program.upper_rad, strict=True):
+        assert axis[0] == lo and axis[-1] == pytest.approx(hi)
+        assert np.all(np.diff(axis) <= np.radians(0.5) + 1e-15)
+
+
+def test_every_method_has_a_solver():
+    assert set(SOLVERS) == set(SolverMethod)
+    assert set(MOMENTUM_MODELS) == set(MomentumModel)
