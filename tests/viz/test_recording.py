@@ -8,7 +8,7 @@ import pytest
 import rerun as rr
 from viz_synthetic import FRAMES, OPTIMAL_FINAL_DEG, TAKEOFF_START_FRAME
 
-from skijump.errors import ConfigError
+from skijump.errors import ConfigError, DataFileError
 from skijump.viz import recording, write_recording
 
 ENTITIES = {
@@ -111,3 +111,15 @@ def test_a_failed_write_leaves_no_file(records, tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="disk full"):
         write_recording(path, *records)
     assert not [p.name for p in tmp_path.iterdir() if p.suffix in {".rrd", ".tmp"}]
+
+
+def test_an_unreadable_video_is_named(records, tmp_path):
+    from dataclasses import replace
+
+    session, fit, solution = records
+    broken = tmp_path / "broken.mp4"
+    broken.write_bytes(b"not a video")
+    session = replace(session, video=replace(session.video, path=broken))
+    with pytest.raises(DataFileError, match=r"broken\.mp4: OpenCV could not open the video"):
+        write_recording(tmp_path / "recording.rrd", session, fit, solution)
+    assert not (tmp_path / "recording.rrd").exists()
