@@ -17,5 +17,6 @@ __all__ = [
     "read_mot",
     "read_kinovea_text",
     "read_kinovea_xml",
+    "read_problem",
 ]
 from skijump.ingest.problem import read_problem as read_problem  # noqa: E402  (problem.toml)

@@ -80,7 +80,7 @@ def read_c3d_markers(path: str | Path, *, name: str | None = None
         "frame_count": int(xyz.shape[0]),
         "point_count": int(xyz.shape[1]),
     }
-    data = {lab: xyz[:, i, :] for i, lab in enumerate(metadata["labels"])}
+    data = {lab: xyz[:, i, :] for i, lab in enumerate(labels[: xyz.shape[1]])}
     return data, metadata
 
 

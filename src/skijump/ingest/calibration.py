@@ -126,14 +126,16 @@ def homography_calibration(points: ControlPoints) -> Calibration:
     _check_spread(points.image_px, source=points.source, what="image")
     _check_spread(points.world_m, source=points.source, what="world")
     # method 0: plain least squares over every point; RANSAC would drop points silently.
-    matrix, _ = cv2.findHomography(points.image_px, points.world_m, 0)
+    found, _ = cv2.findHomography(points.image_px, points.world_m, 0)
+    matrix = None if found is None else np.asarray(found, dtype=np.float64)
     if matrix is None or not np.all(np.isfinite(matrix)) or \
             abs(np.linalg.det(matrix)) < 1e-12 * np.abs(matrix).max() ** 3:
         raise CalibrationError("the control points give a singular homography (check that "
                                "image and world columns belong to the same points)",
                                file=points.source, location="rows")
     world_fit = apply_homography(matrix, points.image_px)
-    image_fit = apply_homography(np.linalg.inv(matrix), points.world_m)
+    image_fit = apply_homography(np.asarray(np.linalg.inv(matrix), dtype=np.float64),
+                                 points.world_m)
     rms_m = float(np.sqrt(np.mean(np.sum((world_fit - points.world_m) ** 2, axis=1))))
     rms_px = float(np.sqrt(np.mean(np.sum((image_fit - points.image_px) ** 2, axis=1))))
     return Calibration(matrix, CalibrationReport("homography", control_points=k,

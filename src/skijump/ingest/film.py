@@ -91,9 +91,10 @@ def to_film_points(points: PlanarPoints, *, path: Path, fps: float, calibration:
     image_px = table_to_image = None
     if file_from_image is not None and calibration is not None:
         image_to_table = table @ calibration.image_to_world @ file_from_image
-        table_to_image = np.linalg.inv(image_to_table)
-        table_to_image /= table_to_image[2, 2]
-        image_px = apply_homography(np.linalg.inv(file_from_image), points.xy)
+        inverse = np.asarray(np.linalg.inv(image_to_table), dtype=np.float64)
+        table_to_image = inverse / inverse[2, 2]
+        image_px = apply_homography(np.asarray(np.linalg.inv(file_from_image),
+                                               dtype=np.float64), points.xy)
     return FilmPoints(
         source=path, frame=points.frame, time_s=points.frame / fps, fps=fps,
         position_m=position, image_px=image_px, table_to_image=table_to_image,

@@ -141,12 +141,7 @@ def _file_name(reader: TableReader, name: str, *, required: bool = True) -> str 
 
 
 def _frame(reader: TableReader, name: str) -> int | None:
-    return reader.integer(name) if reader.has(name) else _skip(reader, name)
-
-
-def _skip(reader: TableReader, name: str) -> None:
-    reader.raw(name, None)
-    return None
+    return reader.integer(name) if reader.has(name) else reader.raw(name, None)
 
 
 def _parse_landmarks(film: TableReader) -> dict[str, str | int] | None:
@@ -198,8 +193,8 @@ def _parse_film(film: TableReader, *, root: Path, label: str
     points_format = film.choice("points_format", PointsFormat, PointsFormat.WIDE_CSV)
     carries_rate = points_format in (PointsFormat.C3D, PointsFormat.TRC)
     fps = film.number("fps", positive=True) if film.has("fps") or not carries_rate else \
-        _skip(film, "fps")
-    units = film.choice("units", LengthUnit) if film.has("units") else _skip(film, "units")
+        film.raw("fps", None)
+    units = film.choice("units", LengthUnit) if film.has("units") else film.raw("units", None)
     plane_raw = film.raw("plane", ["x", "z"])
     if not isinstance(plane_raw, list) or len(plane_raw) != 2 or \
             not all(isinstance(a, str) for a in plane_raw):
@@ -237,7 +232,7 @@ def _parse_force(reader: TableReader, *, root: Path, label: str
     log_format = reader.choice("log_format", LogFormat, LogFormat.CSV)
     if log_format is LogFormat.CSV:
         rate = reader.number("rate_hz", positive=True) if reader.has("rate_hz") else \
-            _skip(reader, "rate_hz")
+            reader.raw("rate_hz", None)
     elif reader.has("rate_hz"):
         raise reader.error("rate_hz", f"only for log_format = 'csv': a {log_format.value} "
                                       f"file carries its own rate")
@@ -254,7 +249,7 @@ def _parse_force(reader: TableReader, *, root: Path, label: str
         platform = 0
     threshold = reader.number("threshold_n", 50.0, minimum=0.0)
     saturation = reader.number("saturation_n", positive=True) if reader.has("saturation_n") \
-        else _skip(reader, "saturation_n")
+        else reader.raw("saturation_n", None)
     reader.finish()
     return log_format, ForceRequest(
         path=root / log_name, name=str(root / log_name), normal_column=normal,
@@ -455,14 +450,14 @@ def read_session(path: str | Path) -> Session:
         raise ConfigError(f"not used: {planar.source} is in {planar.units.value!r}, not "
                           f"pixels", file=toml, location="film.calibration")
     calibration = _calibrate(settings.calibration, planar, root)
-    video = probe_video(root / settings.video, name=str(root / settings.video)) \
-        if settings.video else None
+    video = None if settings.video is None else \
+        probe_video(root / settings.video, name=str(root / settings.video))
     film = to_film_points(planar, path=settings.points.path, fps=fps, calibration=calibration,
                           inclination_rad=settings.hill.table_inclination_rad,
                           events=settings.events,
                           image_height_px=None if video is None else video.height_px)
     if video is not None:
-        _check_video(video, film, name=str(root / settings.video))
+        _check_video(video, film, name=str(video.path))
     _check_events(settings.events, film, toml)
     _check_gaps(film, settings.filter.max_gap_frames, settings.points.name)
     if settings.filter.cutoff_hz is not None and settings.filter.cutoff_hz >= fps / 2:
