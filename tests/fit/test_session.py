@@ -186,6 +186,13 @@ def test_a_cutoff_above_nyquist_is_refused():
         fit_session(session)
 
 
+def test_a_takeoff_between_two_frames_is_refused():
+    session = make_session(start_s=0.1012, duration_s=0.002)
+    with pytest.raises(FitError, match="take-off window: no film frame inside the take-off "
+                                       r"0.10\d+..0.10\d+ s"):
+        fit_session(session)
+
+
 def test_too_few_synced_samples_are_refused():
     # A 15 ms take-off at 200 frames/s: two frames inside it.
     session = make_session(start_s=0.1, duration_s=0.015)

@@ -22,7 +22,7 @@ import logging
 import numpy as np
 from numpy.typing import NDArray
 
-from skijump.core.body import LANDMARKS, posture_to_degrees_dict
+from skijump.core.body import LANDMARKS, SegmentParameters, posture_to_degrees_dict
 from skijump.core.records import (
     FitResult,
     ForceFitReport,
@@ -34,7 +34,7 @@ from skijump.core.settings import InertiaSource, check_stage_count
 from skijump.errors import FitError
 from skijump.fit.aero import interpolate_lift_drag, stage_postures
 from skijump.fit.anthropometry import segment_parameters, table_segments
-from skijump.fit.events import resolve_events
+from skijump.fit.events import TakeoffEvents, resolve_events
 from skijump.fit.filtering import bridge_gaps, butter_lowpass, min_filter_length, residual_analysis
 from skijump.fit.force import ForceSamples, fit_force
 from skijump.fit.kinematics import (
@@ -154,6 +154,57 @@ def _lift_drag(session: Session, initial: NDArray[np.float64]) -> tuple[NDArray[
     return k, f"{session.lift_drag_table.source.name}, interpolated at the motion-law postures"
 
 
+def _segments(session: Session, takeoff_points: NDArray[np.float64],
+              sources: dict[str, str]) -> tuple[SegmentParameters, str]:
+    """Segment parameters: the table, with the film's lengths and arm offsets over the take-off."""
+    athlete, settings = session.athlete, session.optimize
+    # Explicit inertias: the default table still gives the masses and positions.
+    table = table_segments(athlete, source=InertiaSource.REGRESSION
+                           if settings.inertia is InertiaSource.EXPLICIT else settings.inertia)
+    segments = segment_parameters(
+        athlete, table, film_length_m=segment_lengths(takeoff_points),
+        inertia_kgm2=settings.inertia_kgm2, arm_offset_rad=arm_offsets(takeoff_points),
+        ski_com_m=ski_com_offset(takeoff_points, ski_mass_kg=athlete.ski_mass_kg,
+                                 feet_mass_kg=table.mass_kg[0]))
+    sources["segments"] = f"{table.name}; lengths and arm offsets measured on the film"
+    if settings.inertia_kgm2 is not None:
+        sources["inertia_kgm2"] = "session.toml"
+        return segments, f"explicit (session.toml); masses from {table.name}"
+    sources["inertia_kgm2"] = table.name
+    return segments, table.name
+
+
+def _initial_state(session: Session, events: TakeoffEvents, kinematics: Kinematics,
+                   sources: dict[str, str]) -> tuple[float, NDArray[np.float64],
+                                                     NDArray[np.float64]]:
+    """T, (v1⁰, v2⁰) and θ⁰: explicit settings win, else the film at take-off start."""
+    settings, t = session.optimize, kinematics.time_s
+    at_start = f"film at take-off start ({events.start_s:.4f} s)"
+
+    def at_takeoff_start(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.array([np.interp(events.start_s, t, column) for column in values.T])
+
+    if settings.takeoff_duration_s is not None:
+        duration, sources["takeoff_duration_s"] = settings.takeoff_duration_s, "session.toml"
+    else:
+        duration = events.end_s - events.start_s
+        sources["takeoff_duration_s"] = (f"take-off end ({sources['takeoff_end_s']}) minus "
+                                         f"start ({sources['takeoff_start_s']})")
+    if settings.initial_velocity_mps is not None:
+        velocity = np.array(settings.initial_velocity_mps, dtype=np.float64)
+        sources["initial_velocity_mps"] = "session.toml"
+    else:
+        velocity = at_takeoff_start(kinematics.com_velocity_mps)
+        sources["initial_velocity_mps"] = at_start
+    if settings.initial_posture_rad is not None:
+        posture = np.array(settings.initial_posture_rad, dtype=np.float64)
+        sources["initial_posture_deg"] = "session.toml"
+    else:
+        posture = at_takeoff_start(kinematics.posture_rad)
+        sources["initial_posture_deg"] = at_start
+    return float(duration), velocity, posture
+
+
 def fit_session(session: Session, /) -> FitResult:
     """Fit a session: filmed kinematics, events, segments, F(θ3, θ4) and the problem.
 
@@ -175,7 +226,7 @@ def fit_session(session: Session, /) -> FitResult:
         unloads, a take-off window outside the film, too few synced samples,
         a singular six-point system.
     """
-    film, settings, athlete = session.film, session.optimize, session.athlete
+    film, settings = session.film, session.optimize
     fps = film.fps
     needed = min_filter_length(order=session.filter.order)
     if film.frame.shape[0] < needed:
@@ -195,21 +246,7 @@ def fit_session(session: Session, /) -> FitResult:
         raise FitError(f"no film frame inside the take-off {events.start_s:.4f}.."
                        f"{events.end_s:.4f} s", file=film.source, location="take-off window")
 
-    source = settings.inertia
-    # Explicit inertias: the default table still gives the masses and positions.
-    table = table_segments(athlete, source=InertiaSource.REGRESSION
-                           if source is InertiaSource.EXPLICIT else source)
-    segments = segment_parameters(
-        athlete, table, film_length_m=segment_lengths(points[window]),
-        inertia_kgm2=settings.inertia_kgm2, arm_offset_rad=arm_offsets(points[window]),
-        ski_com_m=ski_com_offset(points[window], ski_mass_kg=athlete.ski_mass_kg,
-                                 feet_mass_kg=table.mass_kg[0]))
-    inertia_table = table.name
-    if settings.inertia_kgm2 is not None:
-        inertia_table = f"explicit (session.toml); masses from {table.name}"
-    sources["segments"] = f"{table.name}; lengths and arm offsets measured on the film"
-    sources["inertia_kgm2"] = "session.toml" if settings.inertia_kgm2 is not None else table.name
-
+    segments, inertia_table = _segments(session, points[window], sources)
     com = system_com_from_landmarks(points, segments)
     velocity = com_velocity(com, fps)
     force_on_film = resample_to_film(session.force.time_s, session.force.normal_n,
@@ -228,34 +265,16 @@ def fit_session(session: Session, /) -> FitResult:
     sources["force_coefficients"] = (f"{report.method} fit to {len(samples)} synced film/force "
                                      f"samples")
 
-    at_start = f"film at take-off start ({events.start_s:.4f} s)"
-    if settings.takeoff_duration_s is not None:
-        duration, sources["takeoff_duration_s"] = settings.takeoff_duration_s, "session.toml"
-    else:
-        duration = events.end_s - events.start_s
-        sources["takeoff_duration_s"] = (f"take-off end ({sources['takeoff_end_s']}) minus "
-                                         f"start ({sources['takeoff_start_s']})")
-    if settings.initial_velocity_mps is not None:
-        v0, sources["initial_velocity_mps"] = np.array(settings.initial_velocity_mps), \
-            "session.toml"
-    else:
-        v0 = np.array([np.interp(events.start_s, film.time_s, velocity[:, k]) for k in (0, 1)])
-        sources["initial_velocity_mps"] = at_start
-    if settings.initial_posture_rad is not None:
-        theta0, sources["initial_posture_deg"] = settings.initial_posture_rad, "session.toml"
-    else:
-        theta0 = np.array([np.interp(events.start_s, film.time_s, posture[:, k])
-                           for k in range(4)])
-        sources["initial_posture_deg"] = at_start
+    duration, v0, theta0 = _initial_state(session, events, kinematics, sources)
     sources["final_posture_deg"] = "session.toml (or its default)"
     lift_drag, sources["lift_drag_ratio"] = _lift_drag(session, theta0)
 
     problem = TakeoffProblem(
-        total_mass_kg=athlete.total_mass_kg,
+        total_mass_kg=session.athlete.total_mass_kg,
         inertia_kgm2=segments.inertia_kgm2[1:],
         frontal_area_m2=session.aerodynamics.frontal_area_m2,
         force=report.coefficients,
-        takeoff_duration_s=float(duration),
+        takeoff_duration_s=duration,
         lift_drag_ratio=lift_drag,
         initial_velocity_mps=v0,
         initial_posture_rad=theta0,
