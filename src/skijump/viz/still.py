@@ -23,6 +23,8 @@ from skijump.viz.video import read_frame
 __all__ = ["write_posture_png", "draw_posture"]
 
 PLAIN_BGR = (255, 255, 255)
+#: Longer side of a close-up on a plain background [px].
+PLAIN_SIZE_PX = 800.0
 TEXT_BGR = (30, 30, 30)
 
 
@@ -72,20 +74,41 @@ def _draw_legend(image: NDArray[np.uint8], scene: Scene, unit: float) -> None:
                     TEXT_BGR, thickness, cv2.LINE_AA)
 
 
+def _close_up(points_px: NDArray[np.float64], *, size_px: float = PLAIN_SIZE_PX,
+              margin: float = 0.2) -> tuple[NDArray[np.float64], tuple[int, int]]:
+    """Points moved and scaled onto a plain canvas around them, and the canvas size."""
+    finite = points_px[np.all(np.isfinite(points_px), axis=-1)]
+    low, high = finite.min(axis=0), finite.max(axis=0)
+    extent = np.maximum(high - low, 1.0)
+    scale = size_px * (1.0 - 2.0 * margin) / float(extent.max())
+    pad = margin * size_px
+    width, height = (int(np.ceil(v * scale + 2.0 * pad)) for v in extent)
+    # Room above the figures for the legend.
+    top = 0.12 * size_px
+    return (points_px - low) * scale + [pad, pad + top], (width, int(height + top))
+
+
 def draw_posture(scene: Scene) -> NDArray[np.uint8]:
-    """The still as a BGR image, the size of the recording's film view."""
-    width, height = scene.view.size_px
+    """The still as a BGR image.
+
+    Over the film frame at the edge it has the size of the recording's film
+    view; on a plain background it is a close-up of the two figures.
+    """
     edge = scene.edge_index
+    filmed, optimal = scene.filmed_px[edge], scene.optimal_px[edge]
     image = None
     view = scene.view
     if view.video is not None and view.video_index[edge] >= 0:
         image = read_frame(view.video, int(view.video_index[edge]), scale=view.image_scale)
-    if image is None or image.shape[:2] != (height, width):
+    if image is None:
+        both, (width, height) = _close_up(np.concatenate([filmed, optimal]))
+        filmed, optimal = both[:len(LANDMARKS)], both[len(LANDMARKS):]
         image = np.full((height, width, 3), PLAIN_BGR, dtype=np.uint8)
+    height, width = image.shape[:2]
     unit = max(width, height) / 800.0
     thickness = max(2, int(round(3 * unit)))
-    _draw_figure(image, scene.filmed_px[edge], FILMED_RGB, thickness)
-    _draw_figure(image, scene.optimal_px[edge], OPTIMAL_RGB, thickness)
+    _draw_figure(image, filmed, FILMED_RGB, thickness)
+    _draw_figure(image, optimal, OPTIMAL_RGB, thickness)
     _draw_legend(image, scene, unit)
     return image
 
