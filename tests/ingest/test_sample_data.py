@@ -1,0 +1,58 @@
+"""Every bundled session in sample_data/ reads, checks, and matches its truth.json."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skijump.core.body import posture_from_landmarks
+from skijump.ingest import read_session
+from skijump.pipeline.cli import main
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+SESSIONS = sorted(p.parent for p in (REPO_ROOT / "sample_data").glob("*/session.toml"))
+#: Posture from digitised points: the sample's points carry digitising noise.
+POSTURE_TOL_DEG = 3.0
+
+
+@pytest.fixture(params=SESSIONS or [None], ids=lambda p: p.name if p else "none")
+def sample(request):
+    if request.param is None:
+        pytest.skip("no sample sessions in sample_data/")
+    return request.param
+
+
+def test_sample_reads(sample):
+    session = read_session(sample)
+    assert len(session.film.frame) >= 2
+    assert np.isfinite(session.film.position_m).any()
+    assert session.force.valid.any()
+
+
+def test_sample_checks(sample, capsys):
+    assert main(["check", str(sample)]) == 0
+    assert capsys.readouterr().out.rstrip().endswith("ok")
+
+
+def test_sample_matches_truth(sample):
+    truth_path = sample / "truth.json"
+    if not truth_path.is_file():
+        pytest.skip(f"{sample.name} has no truth.json")
+    truth = json.loads(truth_path.read_text(encoding="utf-8"))
+    session = read_session(sample)
+    film = session.film
+    assert film.fps == pytest.approx(truth["fps"])
+    frames = np.asarray(truth["frame"])
+    shared, in_film, in_truth = np.intersect1d(film.frame, frames, return_indices=True)
+    assert len(shared) >= 0.9 * len(frames)
+    np.testing.assert_allclose(film.time_s[in_film], np.asarray(truth["time_s"])[in_truth],
+                               atol=1e-9)
+    posture = np.degrees(posture_from_landmarks(film.position_m[in_film]))
+    expected = np.column_stack([truth["posture_deg"][k] for k in ("ankle", "knee", "hip",
+                                                                   "neck")])[in_truth]
+    ok = np.isfinite(posture).all(axis=1)
+    difference = (posture[ok] - expected[ok] + 180.0) % 360.0 - 180.0
+    assert np.median(np.abs(difference)) < POSTURE_TOL_DEG
