@@ -179,3 +179,27 @@ def test_refuses_a_session_id_that_is_no_folder_name(tmp_path, fake_stages):
 def test_refuses_a_folder_without_session_toml(tmp_path):
     with pytest.raises(DataFileError, match=r"session.toml: required file is missing"):
         run_session(tmp_path, tmp_path.parent / "out")
+
+
+def test_stage_log_lines_name_their_session(session, tmp_path, monkeypatch, fake_stages):
+    import logging
+
+    import skijump.fit
+    from skijump.pipeline.session import SessionLogTag
+
+    def fit_warning(s):
+        logging.getLogger("skijump.fit.force").warning("F is poorly determined")
+        return fake_stages.fit_session(s)
+
+    monkeypatch.setattr(skijump.fit, "fit_session", fit_warning)
+    lines = []
+    handler = logging.Handler()
+    handler.emit = lambda record: lines.append(handler.format(record))
+    handler.addFilter(SessionLogTag())
+    handler.setFormatter(logging.Formatter("%(levelname)s %(session)s: %(message)s"))
+    logging.getLogger().addHandler(handler)
+    try:
+        run_session(session, tmp_path / "out")
+    finally:
+        logging.getLogger().removeHandler(handler)
+    assert lines == ["WARNING jump-1: F is poorly determined"]

@@ -42,6 +42,7 @@ from skijump.pipeline.lock import batch_lock
 from skijump.pipeline.session import (
     RUN_SETTINGS,
     SESSION_FILE,
+    SessionLogTag,
     SessionOutcome,
     Status,
     current_summary,
@@ -232,15 +233,27 @@ def _still_valid(outcome: SessionOutcome, task: SessionTask) -> bool:
 
 # --- where the sessions run ---------------------------------------------------------------
 
+def _init_worker(level: int) -> None:
+    """Log from a worker process at the batch's level, each line naming its session."""
+    handler = logging.StreamHandler()
+    handler.addFilter(SessionLogTag())
+    handler.setFormatter(logging.Formatter("%(levelname)s %(session)s: %(name)s: %(message)s"))
+    logging.basicConfig(level=level, handlers=[handler], force=True)
+
+
 def _run_local(tasks: Sequence[SessionTask], task: Task, workers: int
                ) -> Iterator[SessionOutcome]:
     """Worker processes on this machine, ``workers`` at a time.
 
-    Workers start from a fork server, not by forking this process, so they do
-    not inherit the batch lock's descriptor (a killed batch must release it).
+    Workers start from a fork server (or fresh interpreters where there is
+    none), not by forking this process, so they do not inherit the batch lock's
+    descriptor: a killed batch must release it even while a worker lives on.
     """
-    context = multiprocessing.get_context("forkserver")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    methods = multiprocessing.get_all_start_methods()
+    context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    level = logging.getLogger().getEffectiveLevel()
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_init_worker,
+                             initargs=(level,)) as pool:
         futures = {pool.submit(task, t): t for t in tasks}
         try:
             for future in as_completed(futures):

@@ -1,17 +1,16 @@
 """One batch at a time per output folder, and a lock that a killed run cannot leave stuck.
 
-The lock is an advisory ``flock`` on ``OUT/.skijump-batch.lock``: the kernel
-drops it when the holding process ends for any reason, ``kill -9`` included,
-so a lock file left on disk by a killed run never blocks the next one. The
-file also records who holds it (pid, host, start time) for the message a
-refused run prints.
+The lock is an advisory ``flock`` on ``OUT/.skijump-batch.lock`` (a byte-range
+lock on Windows): the operating system drops it when the holding process ends
+for any reason, ``kill -9`` included, so a lock file left on disk by a killed
+run never blocks the next one. The file also records who holds it (pid, host,
+start time) for the message a refused run prints.
 """
 
 from __future__ import annotations
 
 import contextlib
 import datetime as dt
-import fcntl
 import json
 import os
 import socket
@@ -19,6 +18,25 @@ from collections.abc import Iterator
 from pathlib import Path
 
 __all__ = ["LOCK_NAME", "BatchLocked", "batch_lock"]
+
+if os.name == "nt":
+    import msvcrt
+
+    def _try_lock(fd: int) -> bool:
+        try:
+            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+        except OSError:
+            return False
+        return True
+else:
+    import fcntl
+
+    def _try_lock(fd: int) -> bool:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return False
+        return True
 
 LOCK_NAME = ".skijump-batch.lock"
 
@@ -35,7 +53,7 @@ class BatchLocked(Exception):
 
 def _describe_holder(lock_file: Path) -> str:
     try:
-        info = json.loads(lock_file.read_text(encoding="utf-8"))
+        info = json.loads(lock_file.read_bytes()[1:])
         return f"pid {info['pid']} on {info['host']}, started {info['started']}"
     except (OSError, ValueError, KeyError, TypeError):
         return "holder unknown"
@@ -55,15 +73,15 @@ def batch_lock(out_root: str | Path) -> Iterator[Path]:
     lock_file = out_root / LOCK_NAME
     fd = os.open(lock_file, os.O_RDWR | os.O_CREAT, 0o644)
     try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise BatchLocked(out_root, _describe_holder(lock_file)) from None
+        if not _try_lock(fd):
+            raise BatchLocked(out_root, _describe_holder(lock_file))
         holder = {"pid": os.getpid(), "host": socket.gethostname(),
                   "started": dt.datetime.now(dt.UTC).isoformat(timespec="seconds")}
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, json.dumps(holder).encode(), 0)
+        # After the first byte, which is the one Windows locks (and forbids others to read).
+        os.ftruncate(fd, 1)
+        os.lseek(fd, 1, os.SEEK_SET)
+        os.write(fd, json.dumps(holder).encode())
         yield lock_file
-        os.ftruncate(fd, 0)  # a lock file nobody holds says nothing stale
+        os.ftruncate(fd, 1)  # a lock file nobody holds names nobody
     finally:
         os.close(fd)  # closing the descriptor releases the flock

@@ -14,6 +14,7 @@ are removed by the next run of the same session.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import json
 import logging
 import math
@@ -51,6 +52,7 @@ __all__ = [
     "peek_session_id",
     "current_summary",
     "remove_stale_partials",
+    "SessionLogTag",
 ]
 
 logger = logging.getLogger(__name__)
@@ -71,6 +73,23 @@ _PARTIAL = re.compile(r"\.(?P<id>.+)\.(?:partial|old)-(?P<pid>\d+)@(?P<host>[A-Z
 
 #: A temporary folder from another host is stale after this long (its pid cannot be checked).
 FOREIGN_PARTIAL_AGE_S = 24 * 3600.0
+
+
+#: The session being run in this process, for log lines from the stages.
+_CURRENT_SESSION: contextvars.ContextVar[str] = contextvars.ContextVar("skijump_session",
+                                                                       default="-")
+
+
+class SessionLogTag(logging.Filter):
+    """Adds ``%(session)s``, the session being run, to every log record.
+
+    A warning from a stage ("F is poorly determined") says which session it is
+    about when many sessions share one log (batch workers).
+    """
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        record.session = _CURRENT_SESSION.get()
+        return True
 
 
 class Status(StrEnum):
@@ -163,6 +182,12 @@ def _host_tag() -> str:
 
 
 def _pid_alive(pid: int) -> bool:
+    if os.name == "nt":  # os.kill would signal the process there; ask psutil, or keep it
+        try:
+            import psutil
+        except ImportError:
+            return True
+        return bool(psutil.pid_exists(pid))
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -277,17 +302,27 @@ def run_session(
         The session was refused (the message names the file, the key or row, and why).
         Nothing is left under ``OUT/<session_id>`` that was not there before.
     """
-    from skijump import fit, ingest, optimize, viz  # the stages load on first use only
-
     started = time.perf_counter()
     session_dir = Path(session_dir).resolve()
     out_root = Path(out_root).resolve()
+    tag = _CURRENT_SESSION.set(session_dir.name)
+    try:
+        return _run(session_dir, out_root, force=force, progress=progress, started=started)
+    finally:
+        _CURRENT_SESSION.reset(tag)
+
+
+def _run(session_dir: Path, out_root: Path, *, force: bool,
+         progress: Callable[[str], None] | None, started: float) -> SessionOutcome:
+    from skijump import fit, ingest, optimize, viz  # the stages load on first use only
+
     if not (session_dir / SESSION_FILE).is_file():
         raise DataFileError("required file is missing: a session folder holds session.toml",
                             file=session_dir / SESSION_FILE)
     _check_outside(out_root, session_dir)
     session_id = peek_session_id(session_dir)
     _check_session_id(session_id, session_dir)
+    _CURRENT_SESSION.set(session_id)  # reset by run_session
     digest = input_hash(session_dir, settings=RUN_SETTINGS)
 
     if not force and (summary := current_summary(out_root / session_id, digest)) is not None:
