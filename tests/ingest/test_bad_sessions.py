@@ -268,9 +268,8 @@ CASES: dict[str, tuple[Callable[[SessionSpec], None], type[SessionError], str]] 
         r"session\.toml: sync\.method: 'takeoff-end' needs film\.takeoff_end_frame"),
     # --- mismatched rates
     "force rate disagrees with time column": (_toml("force_plate.rate_hz", 500.0), ConfigError,
-                                              r"force_plate\.rate_hz: says 500 Hz but the "
-                                              r"time_s column of .*force_plate\.csv runs at "
-                                              r"1000 Hz"),
+                                              r"force_plate\.rate_hz: says 500 Hz but "
+                                              r".*force_plate\.csv runs at 1000 Hz"),
     "video rate disagrees": (lambda s: _video(s, FRAMES, 100.0), DataFileError,
                              r"film\.mp4: frame rate: runs at 100 fps but film\.fps is 200"),
     "video frame count disagrees": (lambda s: _video(s, 30, FPS), DataFileError,

@@ -151,3 +151,11 @@ def test_mot_column_missing(real_file, tmp_path):
                                           r"\.mot has no column 'Fz' \(it has time, "
                                           r"ground_force_vx"):
         read_session(spec.write(tmp_path / "s"))
+
+
+def test_c3d_force_rate_checked_against_the_file(real_file, tmp_path):
+    spec = _qualisys(real_file)
+    spec.toml["force_plate"]["rate_hz"] = 1000.0
+    with pytest.raises(ConfigError, match=r"force_plate\.rate_hz: says 1000 Hz but "
+                                          r".*Qualisys\.c3d runs at 2000 Hz"):
+        read_session(spec.write(tmp_path / "s"))

@@ -90,12 +90,6 @@ def read_force_csv(request: ForceRequest) -> ForceColumns:
     if "time_s" in table.columns:
         time = table.numbers("time_s", allow_missing=False)
         _check_time(time, file=request.name, lines=table.lines)
-        if request.rate_hz is not None and len(time) > 1:
-            found = (len(time) - 1) / (time[-1] - time[0])
-            if abs(found - request.rate_hz) > _RATE_TOLERANCE * request.rate_hz:
-                raise ConfigError(f"says {request.rate_hz:g} Hz but the time_s column of "
-                                  f"{request.name} runs at {found:g} Hz",
-                                  file=request.settings_file, location="force_plate.rate_hz")
     elif request.rate_hz is not None:
         time = _uniform_time(len(normal), request.rate_hz)
     else:
@@ -216,6 +210,10 @@ def read_force_log(log_format: LogFormat, request: ForceRequest) -> ForceLog:
     _check_loading(columns, valid, request)
     time = columns.time_s
     rate = float((len(time) - 1) / (time[-1] - time[0]))
+    if request.rate_hz is not None and abs(rate - request.rate_hz) > \
+            _RATE_TOLERANCE * request.rate_hz:
+        raise ConfigError(f"says {request.rate_hz:g} Hz but {request.name} runs at {rate:g} Hz",
+                          file=request.settings_file, location="force_plate.rate_hz")
     return ForceLog(source=request.path, time_s=time, normal_n=normal,
                     tangential_n=tangential, valid=valid, rate_hz=rate,
                     threshold_n=request.threshold_n)

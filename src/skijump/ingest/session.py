@@ -230,14 +230,9 @@ def _parse_force(reader: TableReader, *, root: Path, label: str
     log_name = _file_name(reader, "log")
     assert log_name is not None
     log_format = reader.choice("log_format", LogFormat, LogFormat.CSV)
-    if log_format is LogFormat.CSV:
-        rate = reader.number("rate_hz", positive=True) if reader.has("rate_hz") else \
-            reader.raw("rate_hz", None)
-    elif reader.has("rate_hz"):
-        raise reader.error("rate_hz", f"only for log_format = 'csv': a {log_format.value} "
-                                      f"file carries its own rate")
-    else:
-        rate = None
+    # Needed by a CSV without time_s; elsewhere checked against the file's own rate.
+    rate = reader.number("rate_hz", positive=True) if reader.has("rate_hz") else \
+        reader.raw("rate_hz", None)
     default_normal = "Fz" if log_format is LogFormat.C3D else None
     normal = reader.string("normal_column", default_normal or MISSING)
     tangential = _optional_string(reader, "tangential_column")
