@@ -77,14 +77,14 @@ def _send_figure(rec: rr.RecordingStream, path: str, points: NDArray[np.float64]
     bone_ok = ok[:, _BONE_INDEX[:, 0]] & ok[:, _BONE_INDEX[:, 1]]  # (n, bones)
     strips = points[:, _BONE_INDEX, :][bone_ok]  # (k, 2, 2)
     rec.log(f"{path}/bones", rr.LineStrips2D.from_fields(colors=[rgb], radii=[radius],
-                                                         draw_order=[30.0]),
+                                                         draw_order=30.0),
             static=True, strict=strict)
     rec.send_columns(f"{path}/bones", indexes=_indexes(scene),
                      columns=rr.LineStrips2D.columns(strips=list(strips)).partition(
                          bone_ok.sum(axis=1)), strict=strict)
     names = np.broadcast_to(np.array(LANDMARKS), ok.shape)[ok]
     rec.log(f"{path}/joints", rr.Points2D.from_fields(colors=[rgb], radii=[1.6 * radius],
-                                                      show_labels=[labels], draw_order=[31.0]),
+                                                      show_labels=labels, draw_order=31.0),
             static=True, strict=strict)
     columns = rr.Points2D.columns(positions=points[ok], labels=list(names) if labels else None)
     rec.send_columns(f"{path}/joints", indexes=_indexes(scene),
@@ -108,7 +108,7 @@ def _log_video(rec: rr.RecordingStream, scene: Scene, strict: bool) -> int:
             rows.append(row)
     if not rows:
         return 0
-    rec.log("film/video", rr.EncodedImage.from_fields(media_type="image/jpeg", draw_order=[0.0]),
+    rec.log("film/video", rr.EncodedImage.from_fields(media_type="image/jpeg", draw_order=0.0),
             static=True, strict=strict)
     mask = np.zeros(scene.frame.shape[0], dtype=bool)
     mask[rows] = True
@@ -124,7 +124,7 @@ def _legend(rec: rr.RecordingStream, path: str, at: tuple[float, float], step: f
     x, y = at
     rec.log(path, rr.Points2D([[x, y], [x, y + step]], colors=[FILMED_RGB, OPTIMAL_RGB],
                               radii=[radius], labels=["filmed", "optimal"], show_labels=True,
-                              draw_order=[40.0]),
+                              draw_order=40.0),
             static=True, strict=strict)
 
 
@@ -282,7 +282,7 @@ def write_recording(path: str | Path, session: Session, fit: FitResult,
     path = Path(path)
     rec = rr.RecordingStream(APPLICATION_ID, recording_id=str(uuid.uuid4()),
                              send_properties=False)
-    if not rec.is_enabled():
+    if not rr.is_enabled(rec):
         raise ConfigError(f"RERUN={os.environ.get('RERUN', '')} in the environment disables "
                           "Rerun logging; unset RERUN to write the recording",
                           file=path, location="environment RERUN")

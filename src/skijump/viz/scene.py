@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from skijump.core.body import LANDMARKS, POSTURE_KEYS, joint_positions
 from skijump.core.records import FitResult, Session, StagedSolution, VideoSource
@@ -108,7 +108,7 @@ class Scene:
     filmed_final_posture_rad: NDArray[np.float64]
 
 
-def _model_figure(posture_rad: NDArray[np.float64], fit: FitResult, *, ankle_m: NDArray[np.float64],
+def _model_figure(posture_rad: NDArray[np.float64], fit: FitResult, *, ankle_m: ArrayLike,
                   ski_direction_rad: NDArray[np.float64],
                   ski_m: NDArray[np.float64]) -> NDArray[np.float64]:
     """Landmarks of the model chain (ski points given), shape ``(n, 9, 2)``."""

@@ -41,7 +41,7 @@ def resize(image: NDArray[np.uint8], scale: float) -> NDArray[np.uint8]:
         return image
     height, width = image.shape[:2]
     size = (int(round(width * scale)), int(round(height * scale)))
-    return cv2.resize(image, size, interpolation=cv2.INTER_LINEAR)
+    return np.asarray(cv2.resize(image, size, interpolation=cv2.INTER_LINEAR), dtype=np.uint8)
 
 
 def iter_frames(video: VideoSource, indices: NDArray[np.int64], *,
@@ -82,7 +82,7 @@ def iter_frames(video: VideoSource, indices: NDArray[np.int64], *,
             if not ok:
                 logger.warning("%s: could not decode frame %d", video.path, target)
                 return
-            yield int(target), resize(image, scale)
+            yield int(target), resize(np.asarray(image, dtype=np.uint8), scale)
     finally:
         capture.release()
 
