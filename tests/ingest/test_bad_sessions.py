@@ -172,6 +172,9 @@ CASES: dict[str, tuple[Callable[[SessionSpec], None], type[SessionError], str]] 
                               r"string 'xls'"),
     "unknown mapped landmark": (_toml("film.landmarks", {"toe": "RTOE"}), ConfigError,
                                 r"session\.toml: film\.landmarks\.toe: unknown landmark"),
+    "landmarks for a wide csv": (_toml("film.landmarks", {"knee": "KNE"}), ConfigError,
+                                 r"session\.toml: film\.landmarks: not used by points_format = "
+                                 r"'wide-csv'"),
     "scale and file together": (_toml("film.calibration.metres_per_px", 0.01), ConfigError,
                                 r"film\.calibration\.metres_per_px: give either file"),
     "final posture out of range": (_toml("optimize.final_posture_deg.knee", 400.0),

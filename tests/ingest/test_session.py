@@ -22,7 +22,8 @@ from ingest_factory import (
     valid_spec,
 )
 
-from skijump.core.body import posture_from_landmarks
+from skijump.core.body import LANDMARKS, posture_from_landmarks
+from skijump.errors import ConfigError, DataFileError
 from skijump.ingest import read_session
 from skijump.ingest.calibration import apply_homography
 
@@ -227,3 +228,60 @@ def test_record_is_read_only(tmp_path):
     film = read_session(valid_spec().write(tmp_path / "s")).film
     with pytest.raises(ValueError, match="read-only"):
         film.position_m[0, 0, 0] = 1.0
+
+
+def _write_c3d(path: Path, *, units: str, platform: bool = False) -> None:
+    import ezc3d
+
+    c3d = ezc3d.c3d()
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [FPS]
+    c3d["parameters"]["POINT"]["LABELS"]["value"] = tuple(f"M{k}" for k in range(9))
+    if units:
+        c3d["parameters"]["POINT"]["UNITS"]["value"] = [units]
+    xyz = np.zeros((4, 9, FRAMES))
+    scale = {"mm": 1000.0, "m": 1.0, "": 1000.0}[units]
+    xyz[0] = TRUTH[..., 0].T * scale  # forward along x
+    xyz[1] = 0.25 * scale  # sideways: dropped by the plane
+    xyz[2] = TRUTH[..., 1].T * scale  # up along z
+    xyz[3] = 1.0
+    c3d["data"]["points"] = xyz
+    c3d.write(str(path))
+
+
+def _c3d_spec(tmp_path: Path, **film):
+    spec = valid_spec()
+    spec.toml["film"] = {"points": "jump.c3d", "points_format": "c3d", "plane": ["x", "z"],
+                         "landmarks": {lm: f"M{k}" for k, lm in enumerate(LANDMARKS)}, **film}
+    del spec.files["film_points.csv"], spec.files["calibration.csv"]
+    return spec
+
+
+@pytest.mark.parametrize("units", ["mm", "m"])
+def test_c3d_markers_projected_onto_the_plane(tmp_path, units):
+    spec = _c3d_spec(tmp_path)
+    root = spec.write(tmp_path / "s")
+    _write_c3d(root / "jump.c3d", units=units)
+    film = read_session(root).film
+    np.testing.assert_allclose(film.position_m, TRUTH, atol=1e-5)  # float32 in the file
+    assert film.fps == FPS
+
+
+def test_c3d_without_units_needs_film_units(tmp_path):
+    root = _c3d_spec(tmp_path).write(tmp_path / "s")
+    _write_c3d(root / "jump.c3d", units="")
+    with pytest.raises(ConfigError, match=r"session\.toml: film\.units: required key is "
+                                          r"missing \(the points file does not say its units"):
+        read_session(root)
+    spec = _c3d_spec(tmp_path, units="mm")
+    spec.write(root)
+    np.testing.assert_allclose(read_session(root).film.position_m, TRUTH, atol=1e-5)
+
+
+def test_c3d_without_platforms_is_no_force_log(tmp_path):
+    spec = _c3d_spec(tmp_path)
+    spec.toml["force_plate"] = {"log": "jump.c3d", "log_format": "c3d"}
+    root = spec.write(tmp_path / "s")
+    _write_c3d(root / "jump.c3d", units="mm")
+    with pytest.raises(DataFileError, match=r"jump\.c3d: FORCE_PLATFORM: has no force "
+                                            r"platforms"):
+        read_session(root)

@@ -56,7 +56,7 @@ def read_c3d_markers(path: str | Path, *, name: str | None = None
         Label → positions in the file's units and axes, shape ``(n, 3)``; NaN
         where the point is invalid (negative residual).
     metadata : dict
-        ``rate_hz``, ``units`` (POINT:UNITS, e.g. ``"mm"``), ``labels`` (in
+        ``rate_hz``, ``units`` (POINT:UNITS, e.g. ``"mm"``; None if empty), ``labels`` (in
         file order), ``first_frame`` (0-based, as ezc3d gives it),
         ``frame_count``, ``point_count``.
     """
@@ -70,11 +70,11 @@ def read_c3d_markers(path: str | Path, *, name: str | None = None
     xyz = np.moveaxis(points[:3], (0, 1, 2), (2, 1, 0))  # (n, k, 3)
     if residual is not None and residual.size:
         xyz = np.where((np.moveaxis(residual[0], 0, 1) < 0)[..., None], np.nan, xyz)
-    units = _param(c3d, "POINT", "UNITS", label, default=["mm"])
+    units = _param(c3d, "POINT", "UNITS", label, default=[""])
     rate = _param(c3d, "POINT", "RATE", label)
     metadata = {
         "rate_hz": float(np.ravel(rate)[0]),
-        "units": str(units[0]).strip() if len(units) else "mm",
+        "units": str(units[0]).strip() if len(units) and str(units[0]).strip() else None,
         "labels": tuple(labels[: xyz.shape[1]]),
         "first_frame": int(c3d["header"]["points"]["first_frame"]),
         "frame_count": int(xyz.shape[0]),

@@ -123,6 +123,9 @@ def _platform_axis(request: ForceRequest, key: str, value: str) -> int:
 
 def _read_c3d(request: ForceRequest) -> ForceColumns:
     platforms, meta = read_c3d_platforms(request.path, name=request.name)
+    if not platforms:
+        raise DataFileError("has no force platforms (FORCE_PLATFORM parameters), so it cannot "
+                            "be the force log", file=request.name, location="FORCE_PLATFORM")
     if not 0 <= request.platform < len(platforms):
         raise ConfigError(f"expected a platform index 0..{len(platforms) - 1} "
                           f"({request.name} has {len(platforms)}), found {request.platform}",

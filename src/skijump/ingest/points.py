@@ -175,6 +175,10 @@ _WIDE_COLUMN = re.compile(r"^(.+)_([xy])$")
 
 def read_wide_csv(request: PointsRequest) -> PlanarPoints:
     """``frame, ski_tip_x, ski_tip_y, ...``: one row per frame, image y down for pixels."""
+    if request.landmarks:
+        raise ConfigError("not used by points_format = 'wide-csv', whose columns are named "
+                          "<landmark>_x and <landmark>_y", file=request.settings_file,
+                          location="film.landmarks")
     table = parse_table(read_text(request.path, name=request.name), file=request.name,
                         header_contains=("frame",))
     expected = {f"{lm}_{a}" for lm in LANDMARKS for a in "xy"}
@@ -266,8 +270,9 @@ def _from_markers(request: PointsRequest, data: Mapping[str, NDArray[np.float64]
 
 def _read_c3d(request: PointsRequest) -> PlanarPoints:
     data, meta = read_c3d_markers(request.path, name=request.name)
-    units = _declared_units(request, _unit(meta["units"], file=request.name,
-                                           location="POINT:UNITS"), "POINT:UNITS")
+    found = None if meta["units"] is None else _unit(meta["units"], file=request.name,
+                                                     location="POINT:UNITS")
+    units = _declared_units(request, found, "POINT:UNITS")
     frame = meta["first_frame"] + np.arange(meta["frame_count"], dtype=np.int64)
     return _from_markers(request, data, frame, units, meta["rate_hz"])
 
