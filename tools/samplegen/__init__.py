@@ -1,0 +1,9 @@
+"""Building blocks of ``tools/make_sample_data.py``: simulated jumps written as sessions.
+
+- :mod:`.anthropometry` — segment parameters from published regression tables.
+- :mod:`.simulate` — the physically consistent take-off (skis on the table, posture
+  along the cycloidal law, centre of mass ballistic after the edge).
+- :mod:`.camera` — the film's homography and digitising noise.
+- :mod:`.writers` — one function per file a session holds.
+- :mod:`.sessions` — the sample sessions, as data.
+"""
