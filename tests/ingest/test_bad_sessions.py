@@ -326,3 +326,11 @@ def test_session_toml_missing(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(DataFileError, match=r"empty/session\.toml: required file is missing"):
         read_session(tmp_path / "empty")
+
+
+def test_problem_folder_is_not_a_session(tmp_path):
+    (tmp_path / "paper").mkdir()
+    (tmp_path / "paper" / "problem.toml").write_text("[athlete]\n", encoding="utf-8")
+    with pytest.raises(DataFileError, match=r"paper/session\.toml: required file is missing "
+                                            r".*has a problem\.toml: run 'skijump optimize'"):
+        read_session(tmp_path / "paper")

@@ -56,3 +56,15 @@ def test_sample_matches_truth(sample):
     ok = np.isfinite(posture).all(axis=1)
     difference = (posture[ok] - expected[ok] + 180.0) % 360.0 - 180.0
     assert np.median(np.abs(difference)) < POSTURE_TOL_DEG
+
+
+def test_sample_table_frame_matches_truth(sample):
+    """truth.json's centre of mass lies beside the filmed hip: same origin, axes and side."""
+    truth_path = sample / "truth.json"
+    if not truth_path.is_file():
+        pytest.skip(f"{sample.name} has no truth.json")
+    truth = json.loads(truth_path.read_text(encoding="utf-8"))
+    film = read_session(sample).film
+    shared, in_film, in_truth = np.intersect1d(film.frame, truth["frame"], return_indices=True)
+    offset = np.asarray(truth["com_m"])[in_truth] - film.landmark("hip")[in_film]
+    assert np.nanmax(np.hypot(offset[:, 0], offset[:, 1])) < 0.4  # m, a crouched jumper

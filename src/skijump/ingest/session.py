@@ -114,8 +114,10 @@ class SessionSettings:
 
 def _load_toml(path: Path, label: str) -> dict[str, Any]:
     if not path.is_file():
+        hint = ("; this folder has a problem.toml: run 'skijump optimize' on it"
+                if (path.parent / "problem.toml").is_file() else "")
         raise DataFileError(f"required file is missing (a session folder needs "
-                            f"{SESSION_FILE})", file=label)
+                            f"{SESSION_FILE}){hint}", file=label)
     text = read_text(path, name=label)
     try:
         return tomllib.loads(text)
