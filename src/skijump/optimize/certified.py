@@ -51,6 +51,13 @@ _MAX_BOXES = 200_000
 
 # Corner sign patterns of a 3-D box, and its 12 edges as (varying axis, fixed signs).
 _CORNERS = np.array(list(product((-1.0, 1.0), repeat=3)))
+#: Child offsets (in half-widths) for each set of split axes, indexed by its bit mask.
+_SPLIT_SIGNS = [
+    np.array([[s[a] if mask >> a & 1 else 0.0 for a in range(3)]
+              for s in product((-1.0, 1.0), repeat=3)
+              if all(s[a] == -1.0 for a in range(3) if not mask >> a & 1)])
+    for mask in range(8)
+]
 _EDGE_AXIS = np.repeat(np.arange(3), 4)
 _EDGE_FIXED = np.array([
     [*pair[:axis], 0.0, *pair[axis:]]
@@ -275,6 +282,8 @@ def solve_certified(program: StageProgram, *,
     best_q, best_y = -np.inf, program.previous_posture_rad[reduced.free].copy()
     centre = ((reduced.lower + reduced.upper) / 2.0)[None, :]
     half = (reduced.upper - reduced.lower) / 2.0
+    if half.max() > 0:  # the whole box is hardly ever proved at once: start one level down
+        centre, half = _split(centre, half)
     closed_bound, open_bound, evaluated = -np.inf, -np.inf, 0
     for _level in range(_MAX_LEVELS):
         deltas, feasible = reduced.vertices(centre, half)
@@ -336,11 +345,9 @@ def solve_certified(program: StageProgram, *,
 def _split(centre: NDArray[np.float64],
            half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Halve every box along its long axes (those over half the longest)."""
-    axes = np.flatnonzero(half > 0.5 * half.max())
-    new_half = half.copy()
-    new_half[axes] /= 2.0
-    offsets = np.zeros((2 ** axes.size, 3))
-    offsets[:, axes] = np.array(list(product((-1.0, 1.0), repeat=axes.size))) * new_half[axes]
+    long = half > 0.5 * half.max()
+    new_half = np.where(long, half / 2.0, half)
+    offsets = _SPLIT_SIGNS[int(long @ [1, 2, 4])] * new_half
     children = centre[:, None, :] + offsets[None, :, :]
     return children.reshape(-1, 3), new_half
 

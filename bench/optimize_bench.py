@@ -1,0 +1,222 @@
+"""Benchmark of the NP(j) solvers on the worked example and perturbed versions of it.
+
+Run from the repository root (casadi is the bench-only extra ``bench``)::
+
+    python bench/optimize_bench.py [--problems 21] [--repeats 5] [--fine-problems 1]
+
+Methods: ``certified`` (skijump's default), the paper's ``grid`` at 1°, 0.5°,
+0.25° and 0.1°, scipy SLSQP from the box centre, and IPOPT (through casadi)
+from the box centre. For each it reports
+
+- the median wall time of a full 9-stage solve (each method on its own
+  trajectory, NP(j) starting from its own NP(j−1));
+- the worst per-stage shortfall of v against ``certified``: every method is
+  run on the *same* stage programs, those met along the certified trajectory,
+  so stages are compared like for like (a negative shortfall means the method
+  beat the proved optimum, which it can only do by violating (3.11));
+- the worst |residual| of (3.11) over those stage solves.
+
+The 0.1° grid costs tens of seconds per solve here, so it runs on the first
+``--fine-problems`` problems only (default: the worked example alone).
+Timings are noisy on a shared machine; the table in bench/README.md says where
+it ran.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import platform
+import statistics
+import sys
+import time
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize
+
+from skijump.core.records import ForceCoefficients, TakeoffProblem
+from skijump.core.settings import SolverMethod
+from skijump.ingest import read_problem
+from skijump.optimize import solve_stages
+from skijump.optimize.certified import StageOptimum, solve_certified
+from skijump.optimize.grid import solve_grid
+from skijump.optimize.model import SEGMENT_DIRECTION_MATRIX, SEGMENT_DIRECTION_OFFSET
+from skijump.optimize.solve import MOMENTUM_MODELS
+from skijump.optimize.stage import StageProgram
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER_PROBLEM = REPO / "sample_data" / "paper-example" / "problem.toml"
+SEED = 20261213
+
+StageSolve = Callable[[StageProgram], np.ndarray]
+
+
+def perturbed(problem: TakeoffProblem, rng: np.random.Generator) -> TakeoffProblem:
+    """The worked example with every input scattered (inertias, areas, K, force, postures...)."""
+
+    def scale(x, spread):
+        return np.asarray(x) * (1 + spread * rng.uniform(-1, 1, np.shape(x)))
+
+    return dataclasses.replace(
+        problem,
+        inertia_kgm2=scale(problem.inertia_kgm2, 0.3),
+        frontal_area_m2=scale(problem.frontal_area_m2, 0.3),
+        force=ForceCoefficients.from_array(scale(problem.force.as_array(), 0.02)),
+        lift_drag_ratio=scale(problem.lift_drag_ratio, 0.5),
+        initial_velocity_mps=problem.initial_velocity_mps + [rng.uniform(-1, 1),
+                                                             rng.uniform(0, 0.5)],
+        initial_posture_rad=problem.initial_posture_rad + np.radians(rng.uniform(-3, 3, 4)),
+        final_posture_rad=problem.final_posture_rad + np.radians(rng.uniform(-3, 3, 4)),
+        friction_coefficient=float(rng.uniform(0, 0.05)),
+        total_mass_kg=float(scale(problem.total_mass_kg, 0.1)),
+    )
+
+
+def slsqp(program: StageProgram) -> np.ndarray:
+    """scipy SLSQP from the box centre."""
+    w, prev = program.momentum_coefficients, program.previous_posture_rad
+
+    def objective(theta):
+        q, g = program.speed_squared_and_gradient(theta)
+        return -float(q), -g
+
+    result = minimize(objective, (program.lower_rad + program.upper_rad) / 2, jac=True,
+                      method="SLSQP", bounds=list(zip(program.lower_rad, program.upper_rad,
+                                                      strict=True)),
+                      constraints=[{"type": "eq", "fun": lambda t: (t - prev) @ w,
+                                    "jac": lambda t: w}],
+                      options={"ftol": 1e-12, "maxiter": 200})
+    return np.clip(result.x, program.lower_rad, program.upper_rad)
+
+
+class Ipopt:
+    """IPOPT through casadi, one parametric NLP built once (not timed) and reused."""
+
+    def __init__(self) -> None:
+        import casadi as ca
+
+        theta = ca.SX.sym("theta", 4)
+        par = ca.SX.sym("p", 18)  # c1, α1, β1, c2, α2, β2, S(4), θ_prev(4), w(4)
+        c1, a1, b1, c2, a2, b2 = (par[i] for i in range(6))
+        area_w, prev, w = par[6:10], par[10:14], par[14:18]
+        phase = ca.mtimes(ca.DM(SEGMENT_DIRECTION_MATRIX), theta) + ca.DM(SEGMENT_DIRECTION_OFFSET)
+        area = ca.dot(area_w, ca.sin(phase))
+        self._force = ca.SX.sym("f", 6)
+        fa, fb, fc, fe, ff, fh = (self._force[i] for i in range(6))
+        t3, t4 = theta[1], theta[2]
+        force = fa * t3**2 + fb * t3 + fc * t4**2 + fe * t4 + ff * t3 * t4 + fh
+        u1 = c1 - a1 * area - b1 * force
+        u2 = c2 + a2 * area + b2 * force
+        nlp = {"x": theta, "p": ca.vertcat(par, self._force), "f": -(u1**2 + u2**2),
+               "g": ca.dot(w, theta - prev)}
+        self._solver = ca.nlpsol("np_j", "ipopt", nlp, {
+            "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+            "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-12})
+
+    def __call__(self, program: StageProgram) -> np.ndarray:
+        par = np.concatenate([
+            [program.along_offset, program.drag_factor, program.friction_factor,
+             program.normal_offset, program.lift_factor, program.force_factor],
+            program.frontal_area_m2, program.previous_posture_rad,
+            program.momentum_coefficients, program.force.as_array()])
+        result = self._solver(x0=(program.lower_rad + program.upper_rad) / 2, p=par,
+                              lbx=program.lower_rad, ubx=program.upper_rad, lbg=0, ubg=0)
+        return np.clip(np.asarray(result["x"]).ravel(), program.lower_rad, program.upper_rad)
+
+
+def methods(ipopt: Ipopt) -> dict[str, StageSolve]:
+    out: dict[str, StageSolve] = {"certified": lambda p: solve_certified(p).posture_rad}
+    for step in (1.0, 0.5, 0.25, 0.1):
+        out[f"grid {step}°"] = (lambda s: lambda p: solve_grid(p, step_rad=np.radians(s))
+                                .posture_rad)(step)
+    out["SLSQP (centre)"] = slsqp
+    out["IPOPT (centre)"] = ipopt
+    return out
+
+
+def _as_stage_solver(stage_solve: StageSolve):
+    return lambda program, problem: StageOptimum(stage_solve(program), float("nan"), 0)
+
+
+def _stage_programs(problem: TakeoffProblem):
+    """NP(1..n) along the certified trajectory, with certified's speed at each."""
+    solution = solve_stages(problem, _as_stage_solver(methods_cache["certified"]),
+                            method=SolverMethod.CERTIFIED)
+    momentum = MOMENTUM_MODELS[problem.angular_momentum]
+    programs = [StageProgram.from_problem(problem, j, solution.posture_rad[j - 1],
+                                          solution.velocity_mps[j - 1],
+                                          momentum(problem, solution.posture_rad[j - 1]))
+                for j in range(1, problem.stages + 1)]
+    return programs, solution.speed_mps[1:]
+
+
+methods_cache: dict[str, StageSolve] = {}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problems", type=int, default=21,
+                        help="the worked example plus this many minus one perturbed versions")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="timed full solves per problem for the fast methods")
+    parser.add_argument("--fine-problems", type=int, default=1,
+                        help="problems the 0.1° grid runs on (slow)")
+    args = parser.parse_args(argv)
+
+    base = read_problem(PAPER_PROBLEM)
+    rng = np.random.default_rng(SEED)
+    problems = [base] + [perturbed(base, rng) for _ in range(args.problems - 1)]
+    methods_cache.update(methods(Ipopt()))
+    stage_sets = [_stage_programs(p) for p in problems]
+
+    rows = []
+    for name, stage_solve in methods_cache.items():
+        fine = name.startswith("grid 0.1") or name.startswith("grid 0.25")
+        count = args.fine_problems if name.startswith("grid 0.1") else len(problems)
+        if count == 0:
+            continue
+        repeats = 1 if fine else args.repeats
+        times, cpu_times, shortfall, residual, excess_count = [], [], -np.inf, 0.0, 0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for problem, (programs, best) in zip(problems[:count], stage_sets[:count],
+                                                 strict=True):
+                solver = _as_stage_solver(stage_solve)
+                for _ in range(repeats):
+                    start, cpu_start = time.perf_counter(), time.process_time()
+                    solve_stages(problem, solver, method=SolverMethod.CERTIFIED)
+                    times.append(time.perf_counter() - start)
+                    cpu_times.append(time.process_time() - cpu_start)
+                for program, v_best in zip(programs, best, strict=True):
+                    theta = stage_solve(program)
+                    v = float(np.sqrt(program.speed_squared(theta)))
+                    shortfall = max(shortfall, v_best - v)
+                    excess_count += v > v_best + 1e-6
+                    residual = max(residual, abs(float(program.residual(theta))))
+        rows.append((name, count, statistics.median(times), statistics.median(cpu_times),
+                     shortfall, residual, excess_count, count * problems[0].stages))
+
+    print(f"machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
+          f"python {sys.version.split()[0]}, numpy {np.__version__}")
+    print(f"problems: the worked example + {args.problems - 1} perturbed (seed {SEED}); "
+          f"{problems[0].stages} stages each")
+    print()
+    print("| method | problems | median wall time per 9-stage solve | median CPU time | "
+          "worst per-stage shortfall of v vs certified | stages above certified | "
+          "worst \\|(3.11) residual\\| |")
+    print("|---|---|---|---|---|---|---|")
+    for name, count, median, cpu, shortfall, residual, excess, stages in rows:
+        print(f"| {name} | {count} | {median * 1e3:.1f} ms | {cpu * 1e3:.1f} ms | "
+              f"{shortfall:+.1e} m/s | {excess}/{stages} | {residual:.1e} kg·m²·rad |")
+    certified = rows[0]
+    ipopt = next(r for r in rows if r[0].startswith("IPOPT"))
+    print(f"\nIPOPT / certified median time: wall {ipopt[2] / certified[2]:.1f}, "
+          f"CPU {ipopt[3] / certified[3]:.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
