@@ -74,14 +74,10 @@ def sample(spec: SessionSpec) -> Sampled:
     segments = athlete_segments(spec)
     rows = math.ceil((spec.takeoff_start_s + spec.takeoff_duration_s) * spec.fps) \
         + spec.frames_after_edge
-    index = np.arange(rows)
-    # Row i is the same instant in every format; DLTdv numbers it i + 1.
-    physical_s = index / spec.fps
-    frame = index + spec.first_frame
+    frame = np.arange(rows)  # DLTdv's row k is frame k - 1 too (skijump.ingest)
     time_s = frame / spec.fps
-    shift_s = spec.first_frame / spec.fps
-    since_start = physical_s - spec.takeoff_start_s
-    plate_end = physical_s[-1] + spec.plate_tail_s
+    since_start = time_s - spec.takeoff_start_s
+    plate_end = time_s[-1] + spec.plate_tail_s
 
     jump = simulate(jump_spec(spec, segments), start_s=-spec.takeoff_start_s - 0.01,
                     end_s=since_start[-1] + 0.01)
@@ -95,7 +91,7 @@ def sample(spec: SessionSpec) -> Sampled:
         lead = spec.plate_lead_s
         samples = int(round((plate_end + lead) * spec.plate_rate_hz)) + 1
     plate_time = np.arange(samples) / spec.plate_rate_hz
-    film_offset = lead - shift_s
+    film_offset = lead
     normal, tangential = jump.plate_forces_n(plate_time - lead - spec.takeoff_start_s)
     along, _ = jump.plate_forces_n(since_start)
     loaded = (since_start >= 0.0) & (since_start < spec.takeoff_duration_s)
@@ -104,8 +100,8 @@ def sample(spec: SessionSpec) -> Sampled:
     table_to_image = camera.world_to_image() @ camera.table_to_world(spec.table_inclination_deg)
     return Sampled(
         spec=spec, segments=segments, jump=jump, frame=frame, time_s=time_s,
-        takeoff_start_s=spec.takeoff_start_s + shift_s,
-        takeoff_end_s=spec.takeoff_start_s + spec.takeoff_duration_s + shift_s,
+        takeoff_start_s=spec.takeoff_start_s,
+        takeoff_end_s=spec.takeoff_start_s + spec.takeoff_duration_s,
         film_offset_s=film_offset, landmarks_m=landmarks,
         posture_rad=posture_rad(jump.spec, since_start), com_m=com,
         com_velocity_mps=com_velocity, table_to_image=table_to_image,

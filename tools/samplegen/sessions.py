@@ -88,7 +88,6 @@ class SessionSpec:
     marker_noise_mm: float = 1.5  # c3d only
     frontal_area_m2: tuple[float, float, float, float] = PAPER_FRONTAL_AREA_M2
     lift_drag_ratio: tuple[float, ...] = PAPER_LIFT_DRAG_RATIO
-    first_frame: int = 0  # number of the points file's first row (DLTdv counts from 1)
     extra_notes: tuple[str, ...] = field(default_factory=tuple)
 
 
@@ -159,9 +158,9 @@ SESSIONS: tuple[SessionSpec, ...] = (
     SessionSpec(
         session_id="li-baoquan-k45-dltdv",
         description="The same jump and the same digitised pixels as li-baoquan-k45, as a "
-                    "DLTdv xypts.csv (y up from the image bottom, frames counted from 1).",
+                    "DLTdv xypts.csv (y up from the image bottom; row k is frame k - 1).",
         points_format=PointsFormat.DLTDV, force_format=ForceFormat.CSV_TIME, video=False,
-        first_frame=1, **_LI_COMMON,
+        **_LI_COMMON,
     ),
     SessionSpec(
         session_id="li-baoquan-k45-hip-first",

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline
 
 from samplegen.anthropometry import SkiGeometry
 from skijump.core.body import (
@@ -50,7 +51,9 @@ from skijump.core.body import (
 #: acceleration from the (exact) posture law [s]: truncation and round-off both
 #: stay below 1e-4 m/s² here.
 DIFFERENCE_STEP_S = 1e-4
-_ODE_TOLERANCE = 1e-11
+#: Grid of the splines that feed the integrator [s].
+DRIVER_GRID_S = 2e-4
+_ODE_TOLERANCE = 1e-10
 
 
 @dataclass(frozen=True)
@@ -160,11 +163,31 @@ def lift_drag_ratio(spec: JumpSpec, t_s: NDArray[np.float64]) -> NDArray[np.floa
     return k[np.clip(stage, 0, k.size - 1)]
 
 
-def _aero_forces(spec: JumpSpec, t: float, v1: float) -> tuple[float, float]:
-    """Drag along −x and lift along +y of Eq. (3.3)/(3.4) [N] at time t."""
-    area = float(frontal_area_m2(posture_rad(spec, np.float64(t)), spec.frontal_area_m2))
-    drag = 0.5 * spec.air_density_kgpm3 * area * v1 * v1
-    return drag, float(lift_drag_ratio(spec, np.float64(t))) * drag
+@dataclass(frozen=True)
+class _Drivers:
+    """The posture's effects as smooth functions of time, for the integrator.
+
+    ÿ_rel and A_r are sampled on a fine grid (:data:`DRIVER_GRID_S`) and
+    interpolated by cubic splines: the integrator then sees a smooth right-hand
+    side (central differences evaluated at arbitrary instants carry round-off
+    noise that makes a tight-tolerance integrator crawl).
+    """
+
+    acceleration_y: CubicSpline
+    area: CubicSpline
+
+    @classmethod
+    def build(cls, spec: JumpSpec, start_s: float, end_s: float) -> _Drivers:
+        steps = int(np.ceil((end_s - start_s) / DRIVER_GRID_S))
+        t = np.linspace(start_s, end_s, steps + 1)
+        _, acceleration = relative_com_derivatives(spec, t)
+        area = frontal_area_m2(posture_rad(spec, t), spec.frontal_area_m2)
+        return cls(CubicSpline(t, acceleration[:, 1]), CubicSpline(t, area))
+
+    def aero_forces(self, spec: JumpSpec, t: float, v1: float) -> tuple[float, float]:
+        """Drag along −x and lift along +y of Eq. (3.3)/(3.4) [N] at time t."""
+        drag = 0.5 * spec.air_density_kgpm3 * float(self.area(t)) * v1 * v1
+        return drag, float(lift_drag_ratio(spec, np.float64(t))) * drag
 
 
 def normal_force_n(spec: JumpSpec, t_s: NDArray[np.float64], v1_mps: NDArray[np.float64]
@@ -266,11 +289,12 @@ def simulate(spec: JumpSpec, *, start_s: float, end_s: float) -> Jump:
     g = spec.gravity_mps2
     alpha = np.radians(spec.table_inclination_deg)
     mu = spec.friction_coefficient
+    drivers = _Drivers.build(spec, start_s - 0.01, end_s + 0.01)
 
     def on_table(t: float, state: NDArray[np.float64]) -> list[float]:
         v1 = state[1]
-        drag, _ = _aero_forces(spec, t, v1)
-        normal = float(normal_force_n(spec, np.float64(t), np.float64(v1)))
+        drag, lift = drivers.aero_forces(spec, t, v1)
+        normal = m * (float(drivers.acceleration_y(t)) + g * np.cos(alpha)) - lift
         return [v1, g * np.sin(alpha) - (drag + mu * normal) / m]
 
     initial = [0.0, spec.initial_speed_mps]
@@ -287,7 +311,7 @@ def simulate(spec: JumpSpec, *, start_s: float, end_s: float) -> Jump:
 
     def in_flight(t: float, state: NDArray[np.float64]) -> list[float]:
         _, _, v1, v2 = state
-        drag, lift = _aero_forces(spec, t, v1)
+        drag, lift = drivers.aero_forces(spec, t, v1)
         return [v1, v2, g * np.sin(alpha) - drag / m, -g * np.cos(alpha) + lift / m]
 
     flight_initial = [x_end, spec.ski.ankle_height_m + rel_end[1], v1_end, rel_velocity_end[1]]
