@@ -59,7 +59,9 @@ def test_opensim_trc_and_mot_session(real_file, tmp_path):
          "normal_column": "ground_force_vy", "tangential_column": "ground_force_vx"})
     session = read_session(spec.write(tmp_path / "opensim"))
     assert session.film.fps == 60.0
-    assert len(session.film.frame) == 151 and session.film.frame[0] == 1
+    # Frame# 1 is at Time 0: frames are numbered from the Time column, the MOT's clock.
+    np.testing.assert_array_equal(session.film.frame, np.arange(151))
+    assert session.film.time_s[-1] == pytest.approx(2.5)
     assert session.film.landmark("head")[0, 1] == pytest.approx(1.77, abs=0.05)  # y up, m
     assert session.force.rate_hz == pytest.approx(600.0)
     assert len(session.force.time_s) == 1501

@@ -285,3 +285,35 @@ def test_c3d_without_platforms_is_no_force_log(tmp_path):
     with pytest.raises(DataFileError, match=r"jump\.c3d: FORCE_PLATFORM: has no force "
                                             r"platforms"):
         read_session(root)
+
+
+def _trc_text(times: np.ndarray) -> str:
+    labels = [f"M{k}" for k in range(9)]
+    head = ["PathFileType\t4\t(X/Y/Z)\tjump.trc",
+            "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\t"
+            "OrigDataStartFrame\tOrigNumFrames",
+            f"{FPS:.2f}\t{FPS:.2f}\t{FRAMES}\t9\tmm\t{FPS:.2f}\t1\t{FRAMES}",
+            "Frame#\tTime\t" + "\t\t\t".join(labels) + "\t\t",
+            "\t\t" + "\t".join(f"{a}{k + 1}" for k in range(9) for a in "XYZ") + "\t", ""]
+    rows = []
+    for f in FRAME:
+        cells = [str(f + 1), f"{times[f]:.3f}"]
+        for k in range(9):  # OpenSim: x forward, y up, z sideways
+            cells += [f"{TRUTH[f, k, 0] * 1000:.4f}", f"{TRUTH[f, k, 1] * 1000:.4f}", "120.0"]
+        rows.append("\t".join(cells) + "\t")
+    return "\n".join(head + rows) + "\n"
+
+
+def test_trc_session(tmp_path):
+    spec = valid_spec()
+    spec.toml["film"] = {"points": "jump.trc", "points_format": "trc", "plane": ["x", "y"],
+                         "landmarks": {lm: f"M{k}" for k, lm in enumerate(LANDMARKS)}}
+    del spec.files["film_points.csv"], spec.files["calibration.csv"]
+    spec.files["jump.trc"] = _trc_text(FRAME / FPS)
+    film = read_session(spec.write(tmp_path / "s")).film
+    np.testing.assert_allclose(film.position_m, TRUTH, atol=1e-6)
+    np.testing.assert_array_equal(film.frame, FRAME)  # Frame# 1 at Time 0 is frame 0
+    spec.files["jump.trc"] = _trc_text(FRAME / FPS + 0.5 / FPS * (FRAME == 7))
+    with pytest.raises(DataFileError, match=r"jump\.trc: Frame# 8, column 'Time': time 0\.038 "
+                                            r"s is not on the grid of DataRate = 200 Hz"):
+        read_session(spec.write(tmp_path / "s"))

@@ -278,11 +278,23 @@ def _read_c3d(request: PointsRequest) -> PlanarPoints:
 
 
 def _read_trc(request: PointsRequest) -> PlanarPoints:
+    """OpenSim TRC: frames numbered from the Time column, frame = round(Time × DataRate).
+
+    ``Frame#`` counts from 1 at Time 0; numbering from the Time column keeps the
+    film clock (frame / fps) on the TRC's own clock, which its MOT files share.
+    """
     data, meta = read_trc(request.path, name=request.name)
     units = _declared_units(request, _unit(meta["units"], file=request.name,
                                            location="Units"), "Units")
-    frame = _consecutive_frames(meta["frame"].astype(np.float64), file=request.name,
-                                lines=None)
+    exact = meta["time_s"] * meta["rate_hz"]
+    frame = np.round(exact)
+    off_grid = np.abs(exact - frame) > 0.25  # times are often written to 1 ms
+    if np.any(off_grid):
+        i = int(np.flatnonzero(off_grid)[0])
+        raise DataFileError(f"time {meta['time_s'][i]:g} s is not on the grid of DataRate = "
+                            f"{meta['rate_hz']:g} Hz", file=request.name,
+                            location=f"Frame# {meta['frame'][i]}, column 'Time'")
+    frame = _consecutive_frames(frame, file=request.name, lines=None)
     return _from_markers(request, data, frame, units, meta["rate_hz"])
 
 
