@@ -219,3 +219,9 @@ def test_toml_bytes_damage(data):
         base = BASELINE["film_points.csv"]
         assert result.athlete.body_mass_kg == base.athlete.body_mass_kg
         assert result.film.fps == base.film.fps
+
+
+def test_toml_with_bom_and_crlf_reads_the_same():
+    spec = valid_spec()
+    text = "\ufeff" + dump_toml(spec.toml).replace("\n", "\r\n")
+    assert _same(_read(spec, {"session.toml": text.encode()}), BASELINE["film_points.csv"])
