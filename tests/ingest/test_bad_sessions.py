@@ -210,6 +210,9 @@ CASES: dict[str, tuple[Callable[[SessionSpec], None], type[SessionError], str]] 
                                         + ["9,1,2"] + _lines(s, "film_points.csv")[11:]),
                    DataFileError, r"film_points\.csv: line 11: expected 19 cells as in the "
                                   r"header, found 3"),
+    "unbalanced quote": (lambda s: _set_cell(s, "film_points.csv", 6, "ankle_x", '"12.5'),
+                         DataFileError, r"film_points\.csv: line 6: expected delimited cells, "
+                                        r"found an unbalanced quote"),
     "frames not consecutive": (lambda s: _set_cell(s, "film_points.csv", 12, "frame", "11"),
                                DataFileError, r"film_points\.csv: line 12: expected "
                                               r"consecutive frames, found frame 11 after 9"),

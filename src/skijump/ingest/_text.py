@@ -107,43 +107,56 @@ def _slow_numbers(table: TextTable, index: int, cells: Sequence[str],
     return out
 
 
+def _split(line: str, delimiter: str, *, file: str, line_no: int) -> list[str]:
+    """One line's cells; quotes are honoured within the line only (never across lines)."""
+    if '"' not in line:
+        return line.split(delimiter)
+    try:
+        return next(csv.reader([line], delimiter=delimiter, strict=True))
+    except (csv.Error, StopIteration):
+        raise DataFileError("expected delimited cells, found an unbalanced quote '\"'",
+                            file=file, location=f"line {line_no}") from None
+
+
 def _delimiter(header: str) -> str:
     """Comma unless the header line clearly uses tabs or semicolons."""
     counts = {d: header.count(d) for d in (",", "\t", ";")}
     return max(counts, key=lambda d: (counts[d], d == ","))
 
 
-def parse_table(text: str, *, file: str, header_starts_with: str | None = None,
-                header_contains: Sequence[str] = (), comment: str = "#") -> TextTable:
+def parse_table(text: str, *, file: str, header_contains: Sequence[str] = (),
+                comment: str = "#") -> TextTable:
     """Split delimited text into a :class:`TextTable`.
 
     Lines starting with ``comment`` and blank lines are skipped. The header is
     the first remaining line, or, for lab exports with a header block, the
-    first line whose cells start with ``header_starts_with`` or include every
-    name in ``header_contains``. Every data row must have as many cells as the
-    header (a trailing empty cell is tolerated).
+    first line whose cells include every name in ``header_contains``. Every
+    data row must have as many cells as the header (a trailing empty cell is
+    tolerated). Quotes are honoured within a line, never across lines.
     """
     numbered = [(i + 1, line) for i, line in enumerate(text.splitlines())
                 if line.strip() and not line.lstrip().startswith(comment)]
     if not numbered:
         raise DataFileError("expected a header line and data rows, found no data", file=file)
     start = 0
-    if header_starts_with is not None or header_contains:
-        for k, (_, line) in enumerate(numbered):
-            cells = [c.strip() for c in next(csv.reader([line], delimiter=_delimiter(line)))]
-            if (header_starts_with is None or (cells and cells[0] == header_starts_with)) and \
-                    all(name in cells for name in header_contains):
+    if header_contains:
+        for k, (line_no, line) in enumerate(numbered):
+            try:
+                cells = {c.strip() for c in _split(line, _delimiter(line), file=file,
+                                                   line_no=line_no)}
+            except DataFileError:  # a header-block line with a stray quote
+                continue
+            if all(name in cells for name in header_contains):
                 start = k
                 break
         else:
-            wanted = header_starts_with or ", ".join(repr(n) for n in header_contains)
+            wanted = ", ".join(repr(n) for n in header_contains)
             raise DataFileError(f"expected a header line with column {wanted}, found none",
                                 file=file, location="header")
     header_line, header = numbered[start]
     delimiter = _delimiter(header)
     body = numbered[start + 1:]
-    parsed = list(csv.reader([header] + [line for _, line in body], delimiter=delimiter))
-    columns = [c.strip() for c in parsed[0]]
+    columns = [c.strip() for c in _split(header, delimiter, file=file, line_no=header_line)]
     while columns and columns[-1] == "":  # a trailing delimiter on the header
         columns.pop()
     if not columns or any(not c for c in columns):
@@ -155,7 +168,8 @@ def parse_table(text: str, *, file: str, header_starts_with: str | None = None,
                             file=file, location=f"line {header_line}")
     width = len(columns)
     rows: list[list[str]] = []
-    for (line_no, _), cells in zip(body, parsed[1:], strict=True):
+    for line_no, line in body:
+        cells = _split(line, delimiter, file=file, line_no=line_no)
         if len(cells) > width and all(not c.strip() for c in cells[width:]):
             cells = cells[:width]
         if len(cells) != width:
