@@ -3,14 +3,11 @@
 They build real records (so the result writers run for real) from a minimal
 ``session.toml``, quickly and deterministically: the numbers depend only on
 the session id. A session with ``athlete.body_mass_kg`` below 20 is refused
-the way ingest refuses it. ``SKIJUMP_FAKE_SECONDS`` makes each session take
-that long, for kill tests.
+the way ingest refuses it.
 """
 
 from __future__ import annotations
 
-import os
-import time
 import tomllib
 import zlib
 from pathlib import Path
@@ -48,9 +45,6 @@ def read_session(path):
     if mass < 20:
         raise ConfigError(f"expected a number >= 20, found {mass:g}",
                           file=path / "session.toml", location="athlete.body_mass_kg")
-    delay = float(os.environ.get("SKIJUMP_FAKE_SECONDS", "0"))
-    if delay:
-        time.sleep(delay)
     frame = np.arange(FRAMES)
     return Session(
         session_id=raw.get("session_id", path.name),
