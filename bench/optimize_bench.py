@@ -10,10 +10,10 @@ from the box centre. For each it reports
 
 - the median wall time of a full 9-stage solve (each method on its own
   trajectory, NP(j) starting from its own NP(j−1));
-- the worst per-stage shortfall of v against ``certified``: every method is
-  run on the *same* stage programs, those met along the certified trajectory,
-  so stages are compared like for like (a negative shortfall means the method
-  beat the proved optimum, which it can only do by violating (3.11));
+- per stage, v minus certified's v, worst and best over all stages: every
+  method is run on the *same* stage programs, those met along the certified
+  trajectory, so stages are compared like for like (a method can only beat
+  the proved optimum by violating (3.11), as the grid does);
 - the worst |residual| of (3.11) over those stage solves.
 
 The 0.1° grid costs tens of seconds per solve here, so it runs on the first
@@ -179,7 +179,8 @@ def main(argv: list[str] | None = None) -> int:
         if count == 0:
             continue
         repeats = 1 if fine else args.repeats
-        times, cpu_times, shortfall, residual, excess_count = [], [], -np.inf, 0.0, 0
+        times, cpu_times, residual, excess_count = [], [], 0.0, 0
+        lowest, highest = np.inf, -np.inf
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             for problem, (programs, best) in zip(problems[:count], stage_sets[:count],
@@ -193,11 +194,11 @@ def main(argv: list[str] | None = None) -> int:
                 for program, v_best in zip(programs, best, strict=True):
                     theta = stage_solve(program)
                     v = float(np.sqrt(program.speed_squared(theta)))
-                    shortfall = max(shortfall, v_best - v)
+                    lowest, highest = min(lowest, v - v_best), max(highest, v - v_best)
                     excess_count += v > v_best + 1e-6
                     residual = max(residual, abs(float(program.residual(theta))))
         rows.append((name, count, statistics.median(times), statistics.median(cpu_times),
-                     shortfall, residual, excess_count, count * problems[0].stages))
+                     lowest, highest, residual, excess_count, count * problems[0].stages))
 
     print(f"machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
           f"python {sys.version.split()[0]}, numpy {np.__version__}")
@@ -205,12 +206,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{problems[0].stages} stages each")
     print()
     print("| method | problems | median wall time per 9-stage solve | median CPU time | "
-          "worst per-stage shortfall of v vs certified | stages above certified | "
+          "per-stage v − v_certified, worst … best | stages above certified (> 1e-6) | "
           "worst \\|(3.11) residual\\| |")
     print("|---|---|---|---|---|---|---|")
-    for name, count, median, cpu, shortfall, residual, excess, stages in rows:
+    for name, count, median, cpu, lowest, highest, residual, excess, stages in rows:
         print(f"| {name} | {count} | {median * 1e3:.1f} ms | {cpu * 1e3:.1f} ms | "
-              f"{shortfall:+.1e} m/s | {excess}/{stages} | {residual:.1e} kg·m²·rad |")
+              f"{lowest:+.1e} … {highest:+.1e} m/s | {excess}/{stages} | "
+              f"{residual:.1e} kg·m²·rad |")
     certified = rows[0]
     ipopt = next(r for r in rows if r[0].startswith("IPOPT"))
     print(f"\nIPOPT / certified median time: wall {ipopt[2] / certified[2]:.1f}, "

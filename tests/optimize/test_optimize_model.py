@@ -148,3 +148,14 @@ def test_exact_momentum_matches_finite_difference_angular_momentum(angles, rates
     angular = PAPER_INERTIA @ omega + mass @ (rel[:, 0] * rel_dot[:, 1] - rel[:, 1] * rel_dot[:, 0])
     h = exact_momentum_coefficients(theta, seg, PAPER_INERTIA)
     assert h @ rate == pytest.approx(angular, rel=1e-6, abs=1e-8)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(st.floats(0.0, 6.3), min_size=4, max_size=4))
+def test_direction_matrix_is_the_body_models_segment_directions(angles):
+    from skijump.core.body import segment_directions
+    from skijump.optimize.model import SEGMENT_DIRECTION_MATRIX, SEGMENT_DIRECTION_OFFSET
+
+    theta = np.array(angles)
+    np.testing.assert_allclose(theta @ SEGMENT_DIRECTION_MATRIX.T + SEGMENT_DIRECTION_OFFSET,
+                               segment_directions(theta)[:4], atol=1e-12)

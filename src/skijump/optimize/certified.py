@@ -8,17 +8,20 @@ Method
    a = −w_y / w_k (|a| ≤ 1, so the reduced problem is well scaled). Its box
    becomes a slab sl ≤ a·y ≤ sh, and every reduced point meets the
    constraint exactly.
-2. *Bound.* Over a sub-box Y of the reduced box, Taylor's theorem about its
-   centre c gives, for every y in Y, v²(y) ≤ v²(c) + g·(y − c) + ½ ζᵀ M ζ,
-   where g = ∇v²(c), ζ = |J| h (J = ∂θ/∂y, h the half-widths) and M bounds
-   |∂²v²/∂θ_i∂θ_j| over the whole stage box (:func:`hessian_bound`). The
-   linear term is maximised exactly over Y ∩ slab, a 3-D polytope whose
-   vertices lie among the box's corners and the slab planes' crossings of its
-   edges, so the bound is tight to first order on the constraint boundary.
+2. *Bound.* A sub-box Y of the reduced box, cut by the slab, is a 3-D
+   polytope whose vertices lie among the box's 8 corners and the 24
+   crossings of its edges with the slab's planes. M bounds |∂²v²/∂θ_i∂θ_j|
+   over every θ a reduced box reaches (:func:`hessian_bound`), and Taylor's
+   theorem gives two upper bounds on v² over the polytope: about the box
+   centre, and about the polytope's best vertex, where the bound is convex
+   in the barycentric weights and so maximal at a vertex
+   (:func:`solve_certified`). The second proves an optimum at a vertex (the
+   usual case: F pushes angles to the ends of their boxes) on coarse boxes;
+   the first takes over near an optimum inside a face or edge.
 3. *Branch.* Boxes whose bound is below the best feasible value found plus
    the tolerance are discarded; the rest are split, all together, level by
-   level (numpy over the boxes of a level). The best value is the exact v² at
-   the maximiser of each box's linear model, a feasible point.
+   level (numpy over the boxes of a level). The best value is the exact v²
+   at every box's vertices, all feasible points.
 4. *Polish.* The answer's eliminated angle is recomputed from the other three
    and clipped into its box, so the constraint holds to rounding.
 
@@ -30,6 +33,7 @@ in double precision; rounding (~1e-13 m/s) is far below the tolerance.
 
 from __future__ import annotations
 
+import functools
 import logging
 from dataclasses import dataclass
 from itertools import product
@@ -48,17 +52,13 @@ logger = logging.getLogger(__name__)
 DEFAULT_TOLERANCE_MPS = 1e-6
 _MAX_LEVELS = 60
 _MAX_BOXES = 200_000
+_FIRST_PIECES = 3  # the whole box is cut into this many along each long axis first,
+_PIECES = 2  # and every open box into this many per level (measured: bench/README.md)
 
 # Corner sign patterns of a 3-D box, and its 12 edges as (varying axis, fixed signs).
 _CORNERS = np.array(list(product((-1.0, 1.0), repeat=3)))
-#: Child offsets (in half-widths) for each set of split axes, indexed by its bit mask.
-_SPLIT_SIGNS = [
-    np.array([[s[a] if mask >> a & 1 else 0.0 for a in range(3)]
-              for s in product((-1.0, 1.0), repeat=3)
-              if all(s[a] == -1.0 for a in range(3) if not mask >> a & 1)])
-    for mask in range(8)
-]
 _EDGE_AXIS = np.repeat(np.arange(3), 4)
+_EDGE_ROWS = np.arange(12)
 _EDGE_FIXED = np.array([
     [*pair[:axis], 0.0, *pair[axis:]]
     for axis in range(3) for pair in product((-1.0, 1.0), repeat=2)
@@ -173,6 +173,12 @@ class _Reduced:
         self.phase_offset = (SEGMENT_DIRECTION_MATRIX @ self.posture_offset
                              + SEGMENT_DIRECTION_OFFSET)
         self.area_weights = program.frontal_area_m2
+        self._planes = np.array(self.slab)
+        self._slab_tol = 1e-12 * (abs(self.slab[0]) + abs(self.slab[1]) + 1.0)
+        edge_slope = self.a[_EDGE_AXIS]
+        self._edge_crosses = edge_slope != 0  # an edge parallel to the slab has no crossing
+        self._inverse_edge_slope = np.where(self._edge_crosses, 1.0 / np.where(
+            self._edge_crosses, edge_slope, 1.0), 0.0)
 
     def posture(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
         return y @ self.to_posture.T + self.posture_offset
@@ -221,27 +227,25 @@ class _Reduced:
         The polytope's vertices are among the box's 8 corners and the 24
         crossings of its 12 edges with the slab's two planes.
         """
-        a, (low, high) = self.a, self.slab
-        tol = 1e-12 * (abs(low) + abs(high) + 1.0)
         n = centre.shape[0]
-        at_centre = centre @ a
+        at_centre = centre @ self.a
+        corners = _CORNERS * half
         edges_fixed = _EDGE_FIXED * half
-        a_axis = a[_EDGE_AXIS]
-        safe = np.where(a_axis != 0, a_axis, 1.0)
+        limit = half[_EDGE_AXIS]
+        # the step along each edge's axis to each plane, shape (n, 2, 12)
+        step = (self._planes[None, :, None] - at_centre[:, None, None]
+                - (edges_fixed @ self.a)[None, None, :]) * self._inverse_edge_slope
+        on_edge = self._edge_crosses & (np.abs(step) <= limit * (1 + 1e-12))
         deltas = np.empty((n, 32, 3))
-        deltas[:, :8] = _CORNERS * half
-        crossing_ok = np.empty((n, 24), dtype=bool)
-        for i, plane in enumerate((low, high)):
-            step = (plane - at_centre[:, None] - edges_fixed @ a) / safe
-            crossing_ok[:, 12 * i:12 * i + 12] = (a_axis != 0) & (
-                np.abs(step) <= half[_EDGE_AXIS] * (1 + 1e-12))
-            block = deltas[:, 8 + 12 * i:20 + 12 * i]
-            block[:] = edges_fixed
-            block[:, np.arange(12), _EDGE_AXIS] = np.clip(step, -half[_EDGE_AXIS],
-                                                          half[_EDGE_AXIS])
-        slab_value = at_centre[:, None] + deltas @ a
-        feasible = (slab_value >= low - tol) & (slab_value <= high + tol)
-        feasible[:, 8:] &= crossing_ok
+        deltas[:, :8] = corners
+        crossings = deltas[:, 8:].reshape(n, 2, 12, 3)
+        crossings[:] = edges_fixed
+        crossings[:, :, _EDGE_ROWS, _EDGE_AXIS] = np.minimum(np.maximum(step, -limit), limit)
+        corner_slab = at_centre[:, None] + corners @ self.a
+        feasible = np.empty((n, 32), dtype=bool)
+        feasible[:, :8] = (corner_slab >= self._planes[0] - self._slab_tol) & (
+            corner_slab <= self._planes[1] + self._slab_tol)
+        feasible[:, 8:] = on_edge.reshape(n, 24)
         return deltas, feasible
 
 
@@ -283,7 +287,7 @@ def solve_certified(program: StageProgram, *,
     centre = ((reduced.lower + reduced.upper) / 2.0)[None, :]
     half = (reduced.upper - reduced.lower) / 2.0
     if half.max() > 0:  # the whole box is hardly ever proved at once: start one level down
-        centre, half = _split(centre, half)
+        centre, half = _split(centre, half, _FIRST_PIECES)
     closed_bound, open_bound, evaluated = -np.inf, -np.inf, 0
     for _level in range(_MAX_LEVELS):
         deltas, feasible = reduced.vertices(centre, half)
@@ -331,23 +335,30 @@ def solve_certified(program: StageProgram, *,
             break
         open_bound = float(bound[keep].max())
         centre = centre[keep]
-        if centre.shape[0] * 8 > _MAX_BOXES:
+        if centre.shape[0] * _PIECES**3 > _MAX_BOXES:
             logger.warning("stage %d: box budget reached; the gap is reported as found",
                            program.stage)
             break
-        centre, half = _split(centre, half)
+        centre, half = _split(centre, half, _PIECES)
     upper = max(closed_bound, open_bound, best_q)
     theta = np.clip(reduced.posture(best_y), program.lower_rad, program.upper_rad)
     gap = float(np.sqrt(upper) - np.sqrt(best_q))
     return StageOptimum(posture_rad=theta, gap_mps=gap, boxes=evaluated)
 
 
-def _split(centre: NDArray[np.float64],
-           half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Halve every box along its long axes (those over half the longest)."""
+def _split(centre: NDArray[np.float64], half: NDArray[np.float64],
+           pieces: int = 2) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Cut every box into ``pieces`` along each long axis (those over half the longest)."""
     long = half > 0.5 * half.max()
-    new_half = np.where(long, half / 2.0, half)
-    offsets = _SPLIT_SIGNS[int(long @ [1, 2, 4])] * new_half
+    new_half = np.where(long, half / pieces, half)
+    offsets = _split_offsets(int(long @ [1, 2, 4]), pieces) * new_half
     children = centre[:, None, :] + offsets[None, :, :]
     return children.reshape(-1, 3), new_half
 
+
+@functools.cache
+def _split_offsets(mask: int, pieces: int) -> NDArray[np.float64]:
+    """Child centres in units of the child half-width, for the axes set in ``mask``."""
+    steps = np.arange(pieces) * 2.0 - (pieces - 1)
+    axes = [steps if mask >> a & 1 else np.zeros(1) for a in range(3)]
+    return np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=-1)

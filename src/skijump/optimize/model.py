@@ -133,7 +133,8 @@ def frontal_area(posture_rad: ArrayLike, frontal_area_m2: ArrayLike) -> NDArray[
     numpy.ndarray
         A_r [m²], shape ``(...)``.
     """
-    phi = segment_directions(posture_rad)[..., :4]
+    phi = np.asarray(posture_rad, dtype=np.float64) @ SEGMENT_DIRECTION_MATRIX.T \
+        + SEGMENT_DIRECTION_OFFSET  # φ2..φ5 of segment_directions
     return np.sin(phi) @ np.asarray(frontal_area_m2, dtype=np.float64)
 
 
