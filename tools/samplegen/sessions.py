@@ -137,7 +137,7 @@ _LI_COMMON = dict(
     friction_coefficient=0.03, fps=200.0, takeoff_start_s=0.0613, frames_after_edge=20,
     camera=K45_CAMERA, digitising_noise_px=0.8,
     gaps=(Gap("wrist", 20, 3), Gap("elbow", 33, 2), Gap("head", 45, 1), Gap("ski_tail", 8, 2)),
-    plate_rate_hz=1000.0, plate_noise_n=4.0, plate_lead_s=0.1237, plate_tail_s=0.0,
+    plate_rate_hz=1000.0, plate_noise_n=4.0, plate_lead_s=0.12345, plate_tail_s=0.0,
     sync_method="offset", seed=19910214,
 )
 

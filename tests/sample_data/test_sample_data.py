@@ -1,0 +1,285 @@
+"""The committed sample sessions: reproducible, physically consistent, readable.
+
+The generator lives in ``tools/`` (not part of the package); these tests import it
+from there to get the noise-free truth that ``truth.json`` rounds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import cv2
+import ezc3d
+import numpy as np
+import pytest
+
+from skijump.core.body import (
+    LANDMARKS,
+    POSTURE_KEYS,
+    SEGMENTS,
+    posture_from_landmarks,
+    segment_com_positions,
+    system_com,
+)
+from skijump.pipeline.cli import main as skijump_main
+
+REPO = Path(__file__).resolve().parents[2]
+SAMPLE_DATA = REPO / "sample_data"
+sys.path.insert(0, str(REPO / "tools"))
+
+from samplegen.build import athlete_segments, check_framing, sample  # noqa: E402
+from samplegen.sessions import SESSIONS, session_by_id  # noqa: E402
+from samplegen.simulate import cycloid_fraction  # noqa: E402
+
+SESSION_IDS = [spec.session_id for spec in SESSIONS]
+GRAVITY = 9.81  # the generator's g [m/s²]
+
+
+def load_truth(session_id: str) -> dict:
+    return json.loads((SAMPLE_DATA / session_id / "truth.json").read_text())
+
+
+def load_toml(session_id: str) -> dict:
+    return tomllib.loads((SAMPLE_DATA / session_id / "session.toml").read_text())
+
+
+@pytest.fixture(scope="module")
+def regenerated(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("sample_data")
+    subprocess.run([sys.executable, str(REPO / "tools" / "make_sample_data.py"), "--out",
+                    str(out)], check=True, capture_output=True)
+    return out
+
+
+def _decoded(path: Path) -> tuple[float, list[np.ndarray]]:
+    capture = cv2.VideoCapture(str(path))
+    fps = capture.get(cv2.CAP_PROP_FPS)
+    frames = []
+    while True:
+        ok, image = capture.read()
+        if not ok:
+            break
+        frames.append(image.astype(np.int16))
+    capture.release()
+    return fps, frames
+
+
+@pytest.mark.parametrize("session_id", SESSION_IDS)
+def test_regeneration_gives_the_committed_files(regenerated: Path, session_id: str) -> None:
+    committed = SAMPLE_DATA / session_id
+    fresh = regenerated / session_id
+    names = sorted(p.name for p in committed.iterdir())
+    assert names == sorted(p.name for p in fresh.iterdir())
+    for name in names:
+        if name.endswith(".mp4"):
+            continue  # encoded by OpenCV's FFmpeg build: compared decoded, below
+        assert (fresh / name).read_bytes() == (committed / name).read_bytes(), name
+
+
+@pytest.mark.parametrize("session_id", [s.session_id for s in SESSIONS if s.video])
+def test_regenerated_video_matches(regenerated: Path, session_id: str) -> None:
+    # Same OpenCV build: same bytes. Another build may encode differently, so the
+    # test compares what a viewer sees: frames, rate and pixels to within 2 levels.
+    committed = SAMPLE_DATA / session_id / "film.mp4"
+    fresh = regenerated / session_id / "film.mp4"
+    if committed.read_bytes() == fresh.read_bytes():
+        return
+    (fps_a, frames_a), (fps_b, frames_b) = _decoded(committed), _decoded(fresh)
+    assert fps_a == fps_b and len(frames_a) == len(frames_b)
+    assert max(float(np.abs(a - b).mean()) for a, b in zip(frames_a, frames_b, strict=True)) < 2.0
+
+
+@pytest.mark.parametrize("session_id", SESSION_IDS)
+def test_every_session_passes_skijump_check(session_id: str, capsys: pytest.CaptureFixture
+                                            ) -> None:
+    assert skijump_main(["check", str(SAMPLE_DATA / session_id)]) == 0
+    assert capsys.readouterr().out.rstrip().endswith("ok")
+
+
+def test_cycloid_reaches_model_md_stage_fractions() -> None:
+    # MODEL.md (3.8): after j of 9 stages the law has covered these fractions.
+    expected = [0.0088, 0.0655, 0.1955, 0.3900, 0.6100, 0.8045, 0.9345, 0.9912, 1.0]
+    np.testing.assert_allclose(cycloid_fraction(np.arange(1, 10) / 9), expected, atol=6e-5)
+    np.testing.assert_array_equal(cycloid_fraction(np.array([-0.5, 0.0, 1.0, 1.5])),
+                                  [0.0, 0.0, 1.0, 1.0])
+
+
+@pytest.mark.parametrize("session_id", SESSION_IDS)
+def test_plate_is_loaded_exactly_during_take_off_and_stays_positive(session_id: str) -> None:
+    truth = load_truth(session_id)
+    time_on_film = np.array(truth["force"]["time_s"]) - truth["film_offset_s"]
+    normal = np.array(truth["force"]["normal_n"])
+    during = (time_on_film >= truth["takeoff_start_s"]) & (time_on_film < truth["takeoff_end_s"])
+    assert during.sum() > 100
+    assert np.all(normal[~during] == 0.0)
+    body_weight = session_by_id(session_id).athlete.body_mass_kg * GRAVITY
+    # Well above the 50 N threshold to the very edge: the detected end is the edge.
+    assert normal[during].min() > 0.5 * body_weight
+    along = np.array(truth["force_along_path_n"], dtype=float)
+    frames_during = ((np.array(truth["time_s"]) >= truth["takeoff_start_s"])
+                     & (np.array(truth["time_s"]) < truth["takeoff_end_s"]))
+    assert np.all(np.isnan(along[~frames_during]))
+    assert np.all(along[frames_during] > 0.5 * body_weight)
+
+
+@pytest.mark.parametrize("session_id", SESSION_IDS)
+def test_force_peak_is_a_realistic_multiple_of_body_weight(session_id: str) -> None:
+    truth = load_truth(session_id)
+    peak = max(truth["force"]["normal_n"])
+    body_weight = session_by_id(session_id).athlete.body_mass_kg * GRAVITY
+    assert 2.0 < peak / body_weight < 3.5
+
+
+def _aero_lift_n(truth: dict, toml: dict, index: np.ndarray, v1: np.ndarray) -> np.ndarray:
+    """Lift K ρ A_r v1² / 2 with A_r of Eq. (3.5), from the truth posture (independent code)."""
+    t2, t3, t4, t5 = (np.radians(np.array(truth["posture_deg"][k])[index]) for k in POSTURE_KEYS)
+    s = toml["aerodynamics"]["frontal_area_m2"]
+    area = (s["shank"] * np.sin(t2) + s["thigh"] * np.sin(t3 - t2)
+            + s["trunk"] * np.sin(t2 - t3 + t4) + s["head"] * np.sin(t5 - t4 + t3 - t2))
+    k = np.array(toml["aerodynamics"]["lift_drag_ratio"])
+    duration = truth["takeoff_end_s"] - truth["takeoff_start_s"]
+    since = np.array(truth["time_s"])[index] - truth["takeoff_start_s"]
+    stage = np.clip(np.floor(since / duration * k.size).astype(int), 0, k.size - 1)
+    return k[stage] * 0.5 * 1.225 * area * v1**2
+
+
+@pytest.mark.parametrize("session_id", ["li-baoquan-k45", "kang-jian-k90"])
+def test_truth_obeys_newtons_law_along_the_path(session_id: str) -> None:
+    # F_n = m (ÿ_c + g cos α) − L, with ÿ_c from second differences of the truth's
+    # centre of mass at the film rate (truncation error about 0.1 m/s² here).
+    truth, toml = load_truth(session_id), load_toml(session_id)
+    mass = toml["athlete"]["body_mass_kg"] + toml["athlete"]["ski_mass_kg"]
+    alpha = math.radians(toml["hill"]["table_inclination_deg"])
+    fps = truth["fps"]
+    com = np.array(truth["com_m"])
+    velocity = np.array(truth["com_velocity_mps"])
+    inner = np.arange(truth["takeoff_start_frame"] + 2, truth["takeoff_end_frame"] - 1)
+    accel_y = (com[inner + 1, 1] - 2 * com[inner, 1] + com[inner - 1, 1]) * fps**2
+    lift = _aero_lift_n(truth, toml, inner, velocity[inner, 0])
+    expected = mass * (accel_y + GRAVITY * math.cos(alpha)) - lift
+    along = np.array(truth["force_along_path_n"])[inner]
+    np.testing.assert_allclose(along, expected, atol=15.0)
+    # The centre-of-mass velocity is the derivative of its position.
+    np.testing.assert_allclose((com[inner + 1] - com[inner - 1]) * fps / 2, velocity[inner],
+                               atol=0.02)
+
+
+@pytest.mark.parametrize("session_id", SESSION_IDS)
+def test_truth_is_the_noise_free_simulation(session_id: str) -> None:
+    spec = session_by_id(session_id)
+    truth = load_truth(session_id)
+    sampled = sample(spec)
+    segments = athlete_segments(spec)
+    for i, name in enumerate(SEGMENTS):
+        row = truth["segments"][name]
+        assert row["mass_kg"] == pytest.approx(segments.mass_kg[i], abs=1e-6)
+        assert row["length_m"] == pytest.approx(segments.length_m[i], abs=1e-6)
+    assert sum(r["mass_kg"] for r in truth["segments"].values()) == pytest.approx(
+        spec.athlete.body_mass_kg + spec.athlete.ski_mass_kg, abs=1e-5)
+    posture_deg = np.column_stack([truth["posture_deg"][k] for k in POSTURE_KEYS])
+    # The truth angles are the angles of the noise-free landmarks.
+    np.testing.assert_allclose(np.degrees(posture_from_landmarks(sampled.landmarks_m)),
+                               posture_deg, atol=2e-6)
+    # The truth centre of mass is the system centre of mass of the truth posture.
+    ankle = sampled.landmarks_m[:, LANDMARKS.index("ankle")]
+    com = system_com(segment_com_positions(np.radians(posture_deg), segments, ankle_m=ankle),
+                     segments.mass_kg)
+    np.testing.assert_allclose(com, np.array(truth["com_m"]), atol=2e-6)
+
+
+@pytest.mark.parametrize("session_id", SESSION_IDS)
+def test_events_in_session_toml_are_the_truth_frames(session_id: str) -> None:
+    truth, film = load_truth(session_id), load_toml(session_id)["film"]
+    fps = truth["fps"]
+    assert film["fps"] == fps
+    assert film["takeoff_start_frame"] == truth["takeoff_start_frame"] == round(
+        truth["takeoff_start_s"] * fps)
+    assert film["takeoff_end_frame"] == truth["takeoff_end_frame"] == round(
+        truth["takeoff_end_s"] * fps)
+    np.testing.assert_allclose(truth["time_s"], np.array(truth["frame"]) / fps, atol=1e-9)
+    assert truth["initial_velocity_mps"] == [session_by_id(session_id).initial_speed_mps, 0.0]
+
+
+def test_the_paper_jump_has_the_papers_postures_and_speed() -> None:
+    truth = load_truth("li-baoquan-k45")
+    assert truth["initial_velocity_mps"] == [18.76, 0.0]
+    assert truth["takeoff_end_s"] - truth["takeoff_start_s"] == pytest.approx(0.2, abs=1e-9)
+    assert truth["initial_posture_deg"] == {"ankle": 80.57, "knee": 81.17, "hip": 37.68,
+                                            "neck": 98.84}
+    final = truth["final_posture_deg"]
+    assert (final["ankle"], final["knee"], final["hip"]) == (92.0, 132.1, 99.3)
+    # Drag and friction alone slow the skis by about 0.3 m/s (README on the paper's 16.89).
+    v1, v2 = truth["final_velocity_mps"]
+    assert 18.3 < v1 < 18.6 and 1.5 < v2 < 2.0
+
+
+@pytest.mark.parametrize("session_id", SESSION_IDS)
+def test_gaps_are_short_and_inside_the_film(session_id: str) -> None:
+    spec = session_by_id(session_id)
+    rows = len(load_truth(session_id)["frame"])
+    assert spec.gaps
+    for gap in spec.gaps:
+        assert 1 <= gap.length <= 3  # < the default max_gap_frames = 5
+        assert 0 < gap.first_index and gap.first_index + gap.length < rows
+
+
+def test_dltdv_holds_the_wide_csv_pixels_flipped() -> None:
+    wide = np.genfromtxt(SAMPLE_DATA / "li-baoquan-k45" / "film_points.csv", delimiter=",",
+                         skip_header=1)[:, 1:]
+    dltdv = np.genfromtxt(SAMPLE_DATA / "li-baoquan-k45-dltdv" / "xypts.csv", delimiter=",",
+                          skip_header=1)
+    height = session_by_id("li-baoquan-k45").camera.height_px
+    np.testing.assert_array_equal(np.isnan(wide), np.isnan(dltdv))
+    np.testing.assert_allclose(dltdv[:, 0::2], wide[:, 0::2])
+    np.testing.assert_allclose(dltdv[:, 1::2], height - wide[:, 1::2], atol=1e-9)
+    assert load_toml("li-baoquan-k45-dltdv")["film"]["landmarks"] == {
+        name: i + 1 for i, name in enumerate(LANDMARKS)}
+
+
+def test_c3d_reads_back_with_ezc3d() -> None:
+    session = "li-baoquan-k45-c3d"
+    toml, truth = load_toml(session), load_truth(session)
+    c3d = ezc3d.c3d(str(SAMPLE_DATA / session / "jump.c3d"), extract_forceplat_data=True)
+    labels = c3d["parameters"]["POINT"]["LABELS"]["value"]
+    assert [toml["film"]["landmarks"][name] for name in LANDMARKS] == labels
+    assert c3d["parameters"]["POINT"]["UNITS"]["value"] == ["mm"]
+    assert c3d["header"]["points"]["frame_rate"] == truth["fps"]
+    assert c3d["data"]["points"].shape[2] == len(truth["frame"])
+    platform = c3d["data"]["platform"][toml["force_plate"]["platform"]]
+    assert platform["unit_force"] == "N"
+    noise = session_by_id(session).plate_noise_n
+    np.testing.assert_allclose(platform["force"][2], truth["force"]["normal_n"], atol=6 * noise)
+    np.testing.assert_allclose(platform["force"][0], truth["force"]["tangential_n"],
+                               atol=3 * noise)
+    # Markers in the (x, z) plane, in mm, near the truth in metres.
+    ankle = c3d["data"]["points"][[0, 2], LANDMARKS.index("ankle")].T / 1000.0
+    sampled = sample(session_by_id(session))
+    np.testing.assert_allclose(ankle, sampled.landmarks_m[:, LANDMARKS.index("ankle")],
+                               atol=0.01)
+
+
+@pytest.mark.parametrize("session_id", [s.session_id for s in SESSIONS if s.video])
+def test_video_has_one_frame_per_points_row(session_id: str) -> None:
+    truth = load_truth(session_id)
+    fps, frames = _decoded(SAMPLE_DATA / session_id / "film.mp4")
+    assert fps == truth["fps"]
+    assert len(frames) == len(truth["frame"])
+
+
+def test_camera_that_loses_the_jumper_is_refused() -> None:
+    sampled = sample(session_by_id("li-baoquan-k45"))
+    zoomed = np.diag([3.0, 3.0, 1.0]) @ sampled.table_to_image  # a 3x longer lens
+    narrow = dataclasses.replace(sampled, table_to_image=zoomed)
+    with pytest.raises(ValueError, match="landmarks leave the image"):
+        check_framing(narrow)
+
+
+def test_sample_data_stays_small() -> None:
+    total = sum(p.stat().st_size for p in SAMPLE_DATA.rglob("*") if p.is_file())
+    assert total < 4_000_000
