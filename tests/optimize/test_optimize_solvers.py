@@ -142,3 +142,47 @@ def test_grid_axes_include_both_ends_with_steps_no_longer_than_asked(paper_probl
 def test_every_method_has_a_solver():
     assert set(SOLVERS) == set(SolverMethod)
     assert set(MOMENTUM_MODELS) == set(MomentumModel)
+
+
+def test_stage_boxes_by_hand(paper_problem):
+    from skijump.optimize.model import posture_at
+    from skijump.optimize.stage import stage_box
+
+    law = posture_at(np.arange(10) * 0.2 / 9, paper_problem.initial_posture_rad,
+                     paper_problem.final_posture_rad, 0.2)
+    previous = law[1] + np.radians([0.01, 0.0, 0.0, -0.01])
+    lower, upper = stage_box(paper_problem, 2, previous)  # envelope: θ^(j−1) to θ(t_j)
+    np.testing.assert_allclose(lower, np.minimum(previous, law[2]))
+    np.testing.assert_allclose(upper, np.maximum(previous, law[2]))
+    literal = dataclasses.replace(paper_problem, stage_box=StageBox.LITERAL)
+    lower, upper = stage_box(literal, 2, previous)  # literal: θ(t_(j−1)) to θ(t_j)
+    np.testing.assert_allclose(lower, law[1])
+    np.testing.assert_allclose(upper, law[2])
+    falling = dataclasses.replace(paper_problem, final_posture_rad=paper_problem.final_posture_rad
+                                  - np.radians([0, 0, 0, 100]))  # the neck angle decreases
+    lower, upper = stage_box(falling, 1, falling.initial_posture_rad)
+    assert upper[3] == falling.initial_posture_rad[3] and lower[3] < upper[3]
+
+
+def test_a_decreasing_angle_is_solved_within_its_box(paper_problem):
+    falling = dataclasses.replace(paper_problem, final_posture_rad=paper_problem.final_posture_rad
+                                  - np.radians([0, 0, 0, 100]))
+    solution = solve(falling)
+    assert np.all(solution.optimality_gap_mps <= 1e-6)
+    assert np.all(np.diff(solution.posture_rad[:, 3]) <= 1e-12)
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"total_mass_kg": 0.0}, r"total_mass_kg: expected a value > 0, found 0\.0"),
+    ({"takeoff_duration_s": -0.2}, r"takeoff_duration_s: expected a value > 0, found -0\.2"),
+    ({"lift_drag_ratio": np.full(9, -0.1)}, r"lift_drag_ratio: expected at least one stage, "
+                                            r"every K >= 0"),
+    ({"lift_drag_ratio": np.zeros(0)}, r"lift_drag_ratio: expected at least one stage"),
+    ({"frontal_area_m2": [0.1, -0.1, 0.3, 0.04]}, r"frontal_area_m2: expected values >= 0"),
+    ({"grid_step_rad": 0.0}, r"grid_step_rad: expected a value > 0"),
+    ({"initial_velocity_mps": [np.nan, 0.0]}, r"initial_velocity_mps: expected finite values"),
+    ({"final_posture_rad": [np.inf, 1, 1, 1]}, r"final_posture_rad: expected finite values"),
+])
+def test_solve_refuses_a_problem_no_stage_can_use(paper_problem, change, message):
+    with pytest.raises(OptimizeError, match=message):
+        solve(dataclasses.replace(paper_problem, **change))

@@ -120,15 +120,16 @@ def solve_stages(problem: TakeoffProblem, stage_solver: StageSolver, *,
 def _check_problem(problem: TakeoffProblem) -> None:
     """Refuse a problem no stage can be solved from (a fit gone wrong, say)."""
     checks = {
-        "total_mass_kg": problem.total_mass_kg > 0,
-        "takeoff_duration_s": problem.takeoff_duration_s > 0,
-        "lift_drag_ratio": problem.stages >= 1 and bool(np.all(problem.lift_drag_ratio >= 0)),
-        "frontal_area_m2": bool(np.all(problem.frontal_area_m2 >= 0)),
-        "grid_step_rad": problem.grid_step_rad > 0,
+        "total_mass_kg": (problem.total_mass_kg > 0, "a value > 0"),
+        "takeoff_duration_s": (problem.takeoff_duration_s > 0, "a value > 0"),
+        "grid_step_rad": (problem.grid_step_rad > 0, "a value > 0"),
+        "lift_drag_ratio": (problem.stages >= 1 and bool(np.all(problem.lift_drag_ratio >= 0)),
+                            "at least one stage, every K >= 0"),
+        "frontal_area_m2": (bool(np.all(problem.frontal_area_m2 >= 0)), "values >= 0"),
     }
-    for name, ok in checks.items():
+    for name, (ok, expected) in checks.items():
         if not ok:
-            raise OptimizeError(f"expected a positive value, found {getattr(problem, name)}",
+            raise OptimizeError(f"expected {expected}, found {getattr(problem, name)}",
                                 location=name)
     for name in ("initial_velocity_mps", "initial_posture_rad", "final_posture_rad",
                  "inertia_kgm2"):
