@@ -10,6 +10,7 @@ from skijump.core.records import ForceCoefficients
 from skijump.core.settings import ForceFitMethod
 from skijump.fit.force import (
     ForceSamples,
+    SixPointChoice,
     choose_six,
     design_matrix,
     evaluate_force,
@@ -76,9 +77,9 @@ def test_a_pure_quadratic_is_recovered_exactly(method):
     assert report.method == method.value
 
 
-def test_six_point_picks_a_well_conditioned_six():
+def test_six_point_by_condition_picks_a_well_conditioned_six():
     knee, hip, _ = _curved_path()
-    chosen = choose_six(knee, hip)
+    chosen = choose_six(knee, hip, criterion=SixPointChoice.CONDITION)
     rows = design_matrix(knee, hip)
     best = np.linalg.cond(rows[chosen])
     evenly = np.linalg.cond(rows[np.linspace(0, 39, 6).round().astype(int)])
@@ -93,12 +94,31 @@ def test_six_point_picks_a_well_conditioned_six():
                 assert np.linalg.cond(rows[trial]) >= best * (1 - 1e-9)
 
 
+def _noisy(samples, sigma_n=20.0, seed=3):
+    rng = np.random.default_rng(seed)
+    return ForceSamples(samples.knee_rad, samples.hip_rad,
+                        samples.force_n + rng.normal(0.0, sigma_n, len(samples)),
+                        samples.time_s)
+
+
+def test_held_out_choice_predicts_the_other_samples_better():
+    noisy = _noisy(_samples())
+    by_condition = fit_six_point(noisy, criterion=SixPointChoice.CONDITION)
+    held_out = fit_six_point(noisy)
+    assert held_out.rms_n < by_condition.rms_n
+    # Noise of 20 N: an interpolant through six noisy points misses the others by more.
+    assert 20.0 < held_out.rms_n < 60.0
+    assert held_out.loo_rms_n > 0.0
+
+
+def test_held_out_choice_needs_the_forces():
+    knee, hip, _ = _curved_path()
+    with pytest.raises(ValueError, match="held-out choice of six needs the forces"):
+        choose_six(knee, hip)
+
+
 def test_least_squares_reports_residual_and_leave_one_out_with_noise():
-    samples = _samples()
-    rng = np.random.default_rng(3)
-    noisy = ForceSamples(samples.knee_rad, samples.hip_rad,
-                         samples.force_n + rng.normal(0.0, 20.0, len(samples)), samples.time_s)
-    report = fit_least_squares(noisy)
+    report = fit_least_squares(_noisy(_samples()))
     # 40 samples, 6 parameters: residual RMS ≈ σ √(34/40), LOO somewhat above σ.
     assert 12.0 < report.rms_n < 22.0
     assert report.loo_rms_n > report.rms_n
