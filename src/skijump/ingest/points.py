@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
 
@@ -115,7 +115,6 @@ class PlanarPoints:
     units: LengthUnit
     y_down: bool = False
     fps: float | None = None
-    labels: Mapping[str, str] = field(default_factory=dict)  # landmark → label in the file
 
 
 def _unit(text: str, *, file: str, location: str) -> LengthUnit:
@@ -235,8 +234,7 @@ def read_dltdv(request: PointsRequest) -> PlanarPoints:
     _pairs_complete(table, xy)
     frame = np.arange(len(table.rows), dtype=np.int64)
     units = _declared_units(request, None, "")
-    return PlanarPoints(request.name, frame, xy, units, y_down=False,
-                        labels={lm: f"pt{i}" for lm, i in mapping.items()})
+    return PlanarPoints(request.name, frame, xy, units, y_down=False)
 
 
 # --- 3-D markers (C3D, TRC) -------------------------------------------------------------------
@@ -265,7 +263,7 @@ def _from_markers(request: PointsRequest, data: Mapping[str, NDArray[np.float64]
                 file=request.name, location="marker labels")
         columns.append(data[lab][:, [forward, up]])
     return PlanarPoints(request.name, frame, np.stack(columns, axis=1), units, y_down=False,
-                        fps=fps, labels={k: str(v) for k, v in mapping.items()})
+                        fps=fps)
 
 
 def _read_c3d(request: PointsRequest) -> PlanarPoints:
@@ -342,8 +340,7 @@ def _read_kinovea(request: PointsRequest) -> PlanarPoints:
         frames, values = tracks[lm]
         xy[frames - first, k, :] = values
     # Kinovea writes y down in pixels and y up once a coordinate system is calibrated.
-    return PlanarPoints(request.name, frame, xy, units, y_down=units is LengthUnit.PX,
-                        labels={k: str(v) for k, v in mapping.items()})
+    return PlanarPoints(request.name, frame, xy, units, y_down=units is LengthUnit.PX)
 
 
 #: ``film.points_format`` → reader.
