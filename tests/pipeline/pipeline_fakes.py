@@ -8,6 +8,8 @@ the way ingest refuses it.
 
 from __future__ import annotations
 
+import os
+import signal
 import tomllib
 import zlib
 from pathlib import Path
@@ -145,3 +147,10 @@ def make_session(root: Path, name: str, *, broken: bool = False) -> Path:
     (folder / "film_points.csv").write_text(f"frame,ankle_x,ankle_y\n0,{name},1\n")
     (folder / "force_plate.csv").write_text("time_s,Fz\n0,900\n")
     return folder
+
+
+def crashing_task(task):
+    """As :func:`fake_task`, but the session named ``crash`` kills its worker process."""
+    if task.session_id == "crash":
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_task(task)

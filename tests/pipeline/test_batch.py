@@ -88,3 +88,13 @@ def test_an_unreachable_scheduler_is_reported(tmp_path, monkeypatch):
                                          "tcp://127.0.0.1:9"):
         _batch(tmp_path / "root", tmp_path / "out", scheduler="tcp://127.0.0.1:9")
     shutil.rmtree(tmp_path / "out")
+
+
+def test_a_session_that_kills_its_worker_fails_alone(tmp_path):
+    root = _sessions(tmp_path / "root", count=8, broken=())
+    pipeline_fakes.make_session(root, "crash")
+    report = run_batch(root, tmp_path / "out", workers=2, task=pipeline_fakes.crashing_task)
+    assert (report.count(Status.OK), report.count(Status.FAILED)) == (8, 1)
+    assert report.failed[0].session_id == "crash"
+    assert report.failed[0].error == "the worker process running it died (killed, or out of " \
+                                     "memory?)"

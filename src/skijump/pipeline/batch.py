@@ -29,8 +29,9 @@ import math
 import multiprocessing
 import os
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -245,6 +246,32 @@ def _run_local(tasks: Sequence[SessionTask], task: Task, workers: int
                ) -> Iterator[SessionOutcome]:
     """Worker processes on this machine, ``workers`` at a time.
 
+    A worker that dies (the OOM killer, a crash in a native library) breaks
+    the whole pool. The sessions that may have been running in it are then
+    run again one at a time, so the one that kills its worker is found and
+    failed alone; the sessions that had not started go on in a fresh pool.
+    """
+    queue = list(tasks)
+    while queue:
+        cut_short = yield from _pool_round(queue, task, workers)
+        # The pool hands out work first come, first served, at most workers + 1 at a
+        # time (one queued ahead): of the sessions cut short, only the first can have run.
+        suspects, queue = cut_short[:workers + 1], cut_short[workers + 1:]
+        if suspects:
+            logger.warning("a worker process died; running the %d sessions it may have "
+                           "been running again, one at a time", len(suspects))
+        for suspect in suspects:
+            if (yield from _pool_round([suspect], task, 1)):
+                yield SessionOutcome(
+                    session_id=suspect.session_id, session_dir=suspect.session_dir,
+                    status=Status.FAILED, error="the worker process running it died (killed, "
+                                                "or out of memory?)")
+
+
+def _pool_round(tasks: Sequence[SessionTask], task: Task, workers: int
+                ) -> Generator[SessionOutcome, None, list[SessionTask]]:
+    """Run ``tasks`` in one pool, yielding outcomes; return those a dead worker cut short.
+
     Workers start from a fork server (or fresh interpreters where there is
     none), not by forking this process, so they do not inherit the batch lock's
     descriptor: a killed batch must release it even while a worker lives on.
@@ -252,15 +279,20 @@ def _run_local(tasks: Sequence[SessionTask], task: Task, workers: int
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
     level = logging.getLogger().getEffectiveLevel()
+    cut_short: list[int] = []
     with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_init_worker,
                              initargs=(level,)) as pool:
-        futures = {pool.submit(task, t): t for t in tasks}
+        futures = {pool.submit(task, t): i for i, t in enumerate(tasks)}
         try:
             for future in as_completed(futures):
-                yield _result(future, futures[future])
+                if isinstance(future.exception(), BrokenProcessPool):
+                    cut_short.append(futures[future])
+                else:
+                    yield _result(future, tasks[futures[future]])
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)
             raise
+    return [tasks[i] for i in sorted(cut_short)]
 
 
 def _run_dask(tasks: Sequence[SessionTask], task: Task, scheduler: str

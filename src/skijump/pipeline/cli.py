@@ -30,15 +30,32 @@ COMMANDS = {
 }
 
 
+DESCRIPTION = """\
+The optimal take-off motion of a ski jumper, from the filmed take-off and the
+take-off table's force plate (Guan, Li & Yu 1991), replayed filmed against
+optimal in Rerun. A session is one jump: a folder holding session.toml, the
+digitised film points and the force-plate log (docs/session-format.md); what a
+run writes is in docs/outputs.md."""
+
+EPILOG = """\
+examples:
+  skijump check sample_data/li-baoquan-k45
+  skijump run sample_data/li-baoquan-k45              # -> results/li-baoquan-k45/
+  skijump replay results/li-baoquan-k45/recording.rrd
+  skijump batch /srv/sessions --out /srv/results      # every session, incremental
+  skijump optimize sample_data/paper-example/problem.toml --out paper
+
+exit status: 0 success; 1 a session or problem file was refused (the reason
+on one line), or some sessions of a batch failed; 2 usage error.
+Run 'skijump COMMAND --help' for what each command reads and writes."""
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="skijump",
-        description=(
-            "Optimal ski-jump take-off from a filmed jump and the take-off table's force "
-            "plate (Guan, Li & Yu 1991), replayed filmed-vs-optimal in Rerun."
-        ),
+        description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="Run 'skijump COMMAND --help' for what each command reads and writes.",
+        epilog=EPILOG,
     )
     parser.add_argument("--version", action="version", version=f"skijump {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
