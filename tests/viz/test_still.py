@@ -2,9 +2,10 @@
 
 import cv2
 from viz_colours import both_figures_visible, pixels_near
-from viz_synthetic import BACKGROUND_BGR, IMAGE_SIZE, make_records
+from viz_synthetic import BACKGROUND_BGR, make_records
 
 from skijump.viz import write_posture_png
+from skijump.viz.still import STILL_SIZE_PX
 
 
 def read_rgb(path):
@@ -15,11 +16,11 @@ def test_posture_png_is_the_film_frame_with_both_figures(records, tmp_path):
     path = tmp_path / "out" / "posture.png"
     write_posture_png(path, *records)
     image = read_rgb(path)
-    assert image.shape == (IMAGE_SIZE[1], IMAGE_SIZE[0], 3)
+    assert max(image.shape[:2]) == STILL_SIZE_PX  # a close-up of the figures
     assert both_figures_visible(image) == (True, True)
-    # The film frame is behind them: most of the picture is its grey background.
+    # The film frame is behind them: much of the picture is its grey background.
     area = image.shape[0] * image.shape[1]
-    assert pixels_near(image, BACKGROUND_BGR[::-1], tolerance=12) > 0.5 * area
+    assert pixels_near(image, BACKGROUND_BGR[::-1], tolerance=12) > 0.3 * area
     assert [p.name for p in path.parent.iterdir()] == ["posture.png"]  # no temp file left
 
 

@@ -202,13 +202,13 @@ def _both(*patterns: str) -> list[str]:
 
 def blueprint(scene: Scene) -> rrb.Blueprint:
     """The default layout: film and metres views on top, the curves below, summary at the side."""
-    width, height = scene.view.size_px
+    x0, y0, x1, y1 = scene.focus_px
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.Horizontal(
                 rrb.Spatial2DView(origin="/film", name="Film: filmed (orange) vs optimal (blue)",
-                                  visual_bounds=rrb.VisualBounds2D(x_range=[0, width],
-                                                                   y_range=[0, height])),
+                                  visual_bounds=rrb.VisualBounds2D(x_range=[x0, x1],
+                                                                   y_range=[y0, y1])),
                 rrb.Spatial2DView(origin="/posture", name="Postures in metres (ski frame)"),
                 rrb.TextDocumentView(origin="/summary", name="Summary"),
                 column_shares=[5, 3, 2],
@@ -234,14 +234,14 @@ def blueprint(scene: Scene) -> rrb.Blueprint:
 def log_scene(rec: rr.RecordingStream, scene: Scene, *, strict: bool = False) -> int:
     """Log everything of ``scene`` to ``rec``; returns the number of film frames with an image."""
     frames = _log_video(rec, scene, strict)
-    width, height = scene.view.size_px
-    radius = max(1.5, 0.004 * max(width, height))
+    radius = max(1.0, 0.006 * scene.focus_size_px)
     _send_figure(rec, "film/filmed", scene.filmed_px, scene, FILMED_RGB, radius=radius,
                  labels=True, strict=strict)
     _send_figure(rec, "film/optimal", scene.optimal_px, scene, OPTIMAL_RGB, radius=radius,
                  labels=False, strict=strict)
-    _legend(rec, "film/legend", (0.04 * width, 0.05 * height), 0.05 * height, 2.5 * radius,
-            strict)
+    x0, y0, _, _ = scene.focus_px
+    step = 0.05 * scene.focus_size_px
+    _legend(rec, "film/legend", (x0 + step, y0 + step), step, 2.5 * radius, strict)
     flip = np.array([1.0, -1.0])  # the viewer's 2-D y points down; the body frame's up
     _send_figure(rec, "posture/filmed", scene.filmed_body_m * flip, scene, FILMED_RGB,
                  radius=0.012, labels=False, strict=strict)

@@ -83,7 +83,9 @@ class Scene:
     Points are in :data:`~skijump.core.body.LANDMARKS` order, shape ``(n, 9, 2)``;
     NaN where a point is unknown. ``*_px`` are film-view pixels (y down);
     ``*_body_m`` are metres in the ski's frame with the ankle at the origin (y up).
-    Times on ``takeoff_time_s`` are 0 at take-off start.
+    Times on ``takeoff_time_s`` are 0 at take-off start. ``focus_px`` is the
+    region ``(x0, y0, x1, y1)`` of the film view where both figures move during
+    take-off, with a margin.
     """
 
     session_id: str
@@ -106,6 +108,13 @@ class Scene:
     edge_index: int
     filmed_final_velocity_mps: NDArray[np.float64]
     filmed_final_posture_rad: NDArray[np.float64]
+    focus_px: tuple[float, float, float, float]
+
+    @property
+    def focus_size_px(self) -> float:
+        """The larger side of :attr:`focus_px` [px]."""
+        x0, y0, x1, y1 = self.focus_px
+        return max(x1 - x0, y1 - y0)
 
 
 def _model_figure(posture_rad: NDArray[np.float64], fit: FitResult, *, ankle_m: ArrayLike,
@@ -175,6 +184,20 @@ def _film_view(session: Session, fit: FitResult, figures_m: NDArray[np.float64])
     return FilmView(matrix, size, scale, video, index), filmed_px
 
 
+def _focus(points_px: NDArray[np.float64], size_px: tuple[int, int], *,
+           margin: float = 0.35) -> tuple[float, float, float, float]:
+    """Where the figures move, widened by ``margin`` × their height, kept on the view."""
+    p = points_px.reshape(-1, 2)
+    p = p[np.all(np.isfinite(p), axis=1)]
+    width, height = size_px
+    if p.shape[0] == 0:
+        return 0.0, 0.0, float(width), float(height)
+    low, high = p.min(axis=0), p.max(axis=0)
+    pad = margin * max(float(np.max(high - low)), 1.0)
+    return (max(0.0, low[0] - pad), max(0.0, low[1] - pad),
+            min(float(width), high[0] + pad), min(float(height), high[1] + pad))
+
+
 def build_scene(session: Session, fit: FitResult, solution: StagedSolution) -> Scene:
     """Compute both figures, the curves and the summary numbers for the replay.
 
@@ -239,6 +262,9 @@ def build_scene(session: Session, fit: FitResult, solution: StagedSolution) -> S
     final_posture = np.array([np.interp(end, takeoff_time, kin.posture_rad[:, i])
                               for i in range(len(POSTURE_KEYS))])
     edge = int(np.argmin(np.abs(takeoff_time - end)))
+    on_film = takeoff_time <= end
+    focus = _focus(np.concatenate([filmed_px[on_film], optimal_px[on_film]], axis=1),
+                   view.size_px)
     return Scene(
         session_id=session.session_id,
         frame=kin.frame,
@@ -260,4 +286,5 @@ def build_scene(session: Session, fit: FitResult, solution: StagedSolution) -> S
         edge_index=edge,
         filmed_final_velocity_mps=final_velocity,
         filmed_final_posture_rad=final_posture,
+        focus_px=focus,
     )

@@ -1,8 +1,8 @@
 """``posture.png``: filmed and optimal posture at the table's edge, drawn with OpenCV.
 
-For reports and the README: the film frame nearest the end of take-off (or a
-plain background without a video), both stick figures as in the recording's
-film view, a legend and the edge numbers.
+For reports and the README: a close-up of the film frame nearest the end of
+take-off (or a plain background without a video), both stick figures as in the
+recording's film view, a legend and the edge numbers.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from skijump.viz.video import read_frame
 __all__ = ["write_posture_png", "draw_posture"]
 
 PLAIN_BGR = (255, 255, 255)
-#: Longer side of a close-up on a plain background [px].
-PLAIN_SIZE_PX = 800.0
+#: Longer side of the still [px].
+STILL_SIZE_PX = 800
 TEXT_BGR = (30, 30, 30)
 
 
@@ -74,43 +74,48 @@ def _draw_legend(image: NDArray[np.uint8], scene: Scene, unit: float) -> None:
                     TEXT_BGR, thickness, cv2.LINE_AA)
 
 
-def _close_up(points_px: NDArray[np.float64], *, size_px: float = PLAIN_SIZE_PX,
-              margin: float = 0.2) -> tuple[NDArray[np.float64], tuple[int, int]]:
-    """Points moved and scaled onto a plain canvas around them, and the canvas size."""
+def _close_up(points_px: NDArray[np.float64], *, margin: float = 0.4,
+              legend: float = 0.45) -> tuple[float, float, float, float]:
+    """The region ``(x0, y0, x1, y1)`` [px] around the figures, with room for the legend.
+
+    ``margin`` and ``legend`` are fractions of the figures' larger extent: on every
+    side, and above them.
+    """
     finite = points_px[np.all(np.isfinite(points_px), axis=-1)]
     low, high = finite.min(axis=0), finite.max(axis=0)
-    extent = np.maximum(high - low, 1.0)
-    scale = size_px * (1.0 - 2.0 * margin) / float(extent.max())
-    pad = margin * size_px
-    width, height = (int(np.ceil(v * scale + 2.0 * pad)) for v in extent)
-    # Room above the figures for the legend.
-    top = 0.12 * size_px
-    return (points_px - low) * scale + [pad, pad + top], (width, int(height + top))
+    size = max(float(np.max(high - low)), 1.0)
+    return (low[0] - margin * size, low[1] - (margin + legend) * size,
+            high[0] + margin * size, high[1] + margin * size)
 
 
-def draw_posture(scene: Scene) -> NDArray[np.uint8]:
-    """The still as a BGR image.
+def draw_posture(scene: Scene, *, size_px: int = STILL_SIZE_PX) -> NDArray[np.uint8]:
+    """The still as a BGR image: a close-up of both figures at the edge.
 
-    Over the film frame at the edge it has the size of the recording's film
-    view; on a plain background it is a close-up of the two figures.
+    The film frame nearest the edge is cut and scaled to the region around the
+    figures (plain where the region passes the frame's border, or where there
+    is no film); the longer side is ``size_px``.
     """
     edge = scene.edge_index
     filmed, optimal = scene.filmed_px[edge], scene.optimal_px[edge]
-    image = None
+    x0, y0, x1, y1 = _close_up(np.concatenate([filmed, optimal]))
+    scale = size_px / max(x1 - x0, y1 - y0)
+    size = (int(round((x1 - x0) * scale)), int(round((y1 - y0) * scale)))
+    to_still = np.array([[scale, 0.0, -x0 * scale], [0.0, scale, -y0 * scale]])
     view = scene.view
+    frame = None
     if view.video is not None and view.video_index[edge] >= 0:
-        image = read_frame(view.video, int(view.video_index[edge]), scale=view.image_scale)
-    if image is None:
-        both, (width, height) = _close_up(np.concatenate([filmed, optimal]))
-        filmed, optimal = both[:len(LANDMARKS)], both[len(LANDMARKS):]
-        image = np.full((height, width, 3), PLAIN_BGR, dtype=np.uint8)
-    height, width = image.shape[:2]
-    unit = max(width, height) / 800.0
+        frame = read_frame(view.video, int(view.video_index[edge]), scale=view.image_scale)
+    if frame is None:
+        image = np.full((size[1], size[0], 3), PLAIN_BGR, dtype=np.uint8)
+    else:
+        image = cv2.warpAffine(frame, to_still, size, flags=cv2.INTER_LINEAR,
+                               borderMode=cv2.BORDER_CONSTANT, borderValue=PLAIN_BGR)
+    unit = size_px / 800.0
     thickness = max(2, int(round(3 * unit)))
-    _draw_figure(image, filmed, FILMED_RGB, thickness)
-    _draw_figure(image, optimal, OPTIMAL_RGB, thickness)
+    for points, rgb in ((filmed, FILMED_RGB), (optimal, OPTIMAL_RGB)):
+        _draw_figure(image, points @ to_still[:, :2].T + to_still[:, 2], rgb, thickness)
     _draw_legend(image, scene, unit)
-    return image
+    return np.asarray(image, dtype=np.uint8)
 
 
 def write_posture_png(path: str | Path, session: Session, fit: FitResult,
