@@ -12,7 +12,8 @@ Run from the repository root::
 2. A batch of ``--sessions`` copies of the sample with 1 and 2 local workers and
    through a local Dask cluster (2 worker processes, 1 thread each), from an
    empty output folder each time: wall time and speed-up over 1 worker.
-3. Peak memory over ``--memory-sessions`` sessions (2 workers): the resident
+3. Peak memory over ``--memory-sessions`` sessions (2 workers, by default with a
+   coarse grid solver so that many sessions pass quickly): the resident
    memory of the batch process and its workers, sampled as sessions finish, at
    the first, middle and last tenth of the batch. Flat means no growth per session.
 
@@ -49,9 +50,14 @@ def _median_seconds(command: list[str], repeat: int, **kwargs) -> float:
     return statistics.median(times)
 
 
-def make_copies(sample: Path, root: Path, count: int) -> Path:
+#: ``--solver``: what is appended to each copy's ``[optimize]`` (the sample's last table).
+SOLVERS = {"sample": "", "grid5": '\nmethod = "grid"\ngrid_step_deg = 5.0\n'}
+
+
+def make_copies(sample: Path, root: Path, count: int, solver: str = "sample") -> Path:
     """``count`` sessions under ``root``, hard links of ``sample`` with their own ids."""
-    text = (sample / "session.toml").read_text(encoding="utf-8")
+    text = (sample / "session.toml").read_text(encoding="utf-8").rstrip("\n") + "\n"
+    text += SOLVERS[solver]
     for i in range(count):
         folder = root / f"bench-{i:04d}"
         for source in sample.rglob("*"):
@@ -133,10 +139,16 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--sessions", type=int, default=200)
     parser.add_argument("--memory-sessions", type=int, default=1000)
+    parser.add_argument("--solver", choices=SOLVERS, default="sample",
+                        help="the batch's solver: the sample's own (certified) or a coarse "
+                             "grid, to measure the pipeline's overhead (default: %(default)s)")
+    parser.add_argument("--memory-solver", choices=SOLVERS, default="grid5")
     parser.add_argument("--skip", nargs="*", default=(), choices=("run", "batch", "memory"))
     args = parser.parse_args()
     results: dict[str, object] = {"sizes": {"repeat": args.repeat, "sessions": args.sessions,
-                                            "memory_sessions": args.memory_sessions},
+                                            "memory_sessions": args.memory_sessions,
+                                            "solver": args.solver,
+                                            "memory_solver": args.memory_solver},
                                   "cores": len(os.sched_getaffinity(0))}
     with tempfile.TemporaryDirectory(prefix="skijump-bench-") as tmp:
         work = Path(tmp)
@@ -144,11 +156,12 @@ def main() -> None:
             results["run"] = bench_run(args.sample, args.repeat, work)
             print(json.dumps(results["run"], indent=2), flush=True)
         if "batch" not in args.skip:
-            root = make_copies(args.sample, work / "batch-sessions", args.sessions)
+            root = make_copies(args.sample, work / "batch-sessions", args.sessions, args.solver)
             results["batch"] = bench_batch(root, work)
             print(json.dumps(results["batch"], indent=2), flush=True)
         if "memory" not in args.skip:
-            root = make_copies(args.sample, work / "memory-sessions", args.memory_sessions)
+            root = make_copies(args.sample, work / "memory-sessions", args.memory_sessions,
+                               args.memory_solver)
             results["memory"] = bench_memory(root, work, args.memory_sessions)
             print(json.dumps(results["memory"], indent=2), flush=True)
     print(json.dumps(results, indent=2))

@@ -114,7 +114,7 @@ def technique_through(
 LI_BAOQUAN = Athlete("Li Baoquan", 1.70, 62.0, 10.0)
 
 #: The paper's jump: the knee and hip still extending at the edge, the ankle late and
-#: quick. Timing chosen (a small search, see README) to keep the plate force above
+#: quick. Timing rounded from tools/samplegen/tune.py: the plate force stays above
 #: 0.5 body weight up to the edge with the lowest peak the paper's postures allow.
 LI_BAOQUAN_TECHNIQUE = technique_through(
     PAPER_START_POSTURE_DEG, (*PAPER_FILMED_END_POSTURE_DEG, 112.0), duration_s=0.2,
