@@ -1,8 +1,13 @@
 """The commands' exit codes, messages and headline (stand-in stages)."""
 
+from pathlib import Path
+
 import pytest
 
+from skijump.core.body import POSTURE_KEYS
 from skijump.pipeline.cli import main
+from skijump.pipeline.commands.run import headline
+from skijump.pipeline.run_results import SessionSummary
 
 
 def test_run_prints_the_headline_and_where_the_replay_is(tmp_path, fake_stages, capsys):
@@ -16,6 +21,20 @@ def test_run_prints_the_headline_and_where_the_replay_is(tmp_path, fake_stages, 
             "neck +69.0, hip +46.0, knee +39.0, ankle +8.5") in out
     assert f"replay:  skijump replay {results / 'recording.rrd'}" in out
     assert err == ""  # no progress display without a terminal
+    # Stand-ins: 1500 N measured on the table, 5000 N asked by the optimum.
+    assert "peak table force [N]" + " " * 12 + "1500     5000" in out
+    assert "note: the optimum asks 3.3 times the largest force measured" in out
+
+
+def test_the_headline_is_quiet_about_force_the_table_gave():
+    summary = SessionSummary(
+        session_id="j", final_speed_mps=19.0, takeoff_angle_deg=9.0,
+        final_posture_deg=dict.fromkeys(POSTURE_KEYS, 100.0), filmed_final_speed_mps=18.5,
+        filmed_takeoff_angle_deg=5.0, filmed_final_posture_deg=dict.fromkeys(POSTURE_KEYS, 90.0),
+        input_hash="0", method="certified", peak_force_n=1800.0, filmed_peak_force_n=1500.0)
+    text = headline(summary, Path("out/j"))
+    assert "peak table force [N]" + " " * 12 + "1500     1800" in text
+    assert "note:" not in text
 
 
 def test_run_recomputes_even_when_results_are_current(tmp_path, fake_stages):

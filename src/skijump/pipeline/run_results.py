@@ -83,7 +83,10 @@ class SessionSummary:
 
     Speeds in m/s, angles in degrees (this record exists to be written and shown).
     The take-off angle is atan2(v2, v1) of the centre of mass at the end of
-    take-off, in the table frame.
+    take-off, in the table frame. ``peak_force_n`` is the largest F(θ3, θ4) the
+    optimum asks of the table, ``filmed_peak_force_n`` the largest normal force
+    measured during take-off [N]: far apart, the optimum rests on F where it
+    was never measured.
     """
 
     session_id: str
@@ -95,6 +98,8 @@ class SessionSummary:
     filmed_final_posture_deg: dict[str, float]
     input_hash: str
     method: str
+    peak_force_n: float = math.nan
+    filmed_peak_force_n: float = math.nan
     software_version: str = __version__
     results_format: int = RESULTS_FORMAT
 
@@ -121,6 +126,8 @@ class SessionSummary:
             "filmed_final_posture_deg": {k: _number(v)
                                          for k, v in self.filmed_final_posture_deg.items()},
             "speed_gain_mps": _number(self.speed_gain_mps),
+            "peak_force_n": _number(self.peak_force_n),
+            "filmed_peak_force_n": _number(self.filmed_peak_force_n),
             "method": self.method,
             "software_version": self.software_version,
             "input_hash": self.input_hash,
@@ -144,6 +151,8 @@ class SessionSummary:
                                       for k, v in data["filmed_final_posture_deg"].items()},
             input_hash=str(data["input_hash"]),
             method=str(data["method"]),
+            peak_force_n=num(data.get("peak_force_n")),
+            filmed_peak_force_n=num(data.get("filmed_peak_force_n")),
             software_version=str(data["software_version"]),
             results_format=int(data["results_format"]),
         )
@@ -171,7 +180,11 @@ def filmed_at(kinematics: Kinematics, time_s: float) -> tuple[NDArray[np.float64
 def summarise(session: Session, fit: FitResult, solution: StagedSolution, *,
               input_hash: str) -> SessionSummary:
     """The headline: the last stage of the optimum against the film at the end of take-off."""
-    posture, velocity = filmed_at(fit.kinematics, fit.takeoff_end_s)
+    kin = fit.kinematics
+    posture, velocity = filmed_at(kin, fit.takeoff_end_s)
+    on_table = (kin.time_s >= fit.takeoff_start_s) & (kin.time_s <= fit.takeoff_end_s)
+    measured = kin.force_n[on_table]
+    measured = measured[np.isfinite(measured)]
     return SessionSummary(
         session_id=session.session_id,
         final_speed_mps=float(solution.speed_mps[-1]),
@@ -182,6 +195,8 @@ def summarise(session: Session, fit: FitResult, solution: StagedSolution, *,
         filmed_final_posture_deg=posture_to_degrees_dict(posture),
         input_hash=input_hash,
         method=solution.method.value,
+        peak_force_n=float(np.max(solution.force_n[1:])),
+        filmed_peak_force_n=float(measured.max()) if measured.size else math.nan,
     )
 
 

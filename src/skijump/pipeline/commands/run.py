@@ -57,6 +57,11 @@ def execute(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Optimal over measured peak force above which the headline warns that the optimum
+#: rests on F(θ3, θ4) far from where it was measured.
+EXTRAPOLATED_FORCE_RATIO = 1.5
+
+
 def _signed(value: float, digits: int = 1) -> str:
     return f"{value:+.{digits}f}" if math.isfinite(value) else "n/a"
 
@@ -72,7 +77,16 @@ def headline(summary: SessionSummary, results_dir: Path) -> str:
         f"{summary.final_speed_mps:8.2f}   ({_signed(summary.speed_gain_mps, 2)} m/s)",
         f"  {'take-off angle [deg]':28s}{summary.filmed_takeoff_angle_deg:8.2f} "
         f"{summary.takeoff_angle_deg:8.2f}",
+        f"  {'peak table force [N]':28s}{summary.filmed_peak_force_n:8.0f} "
+        f"{summary.peak_force_n:8.0f}",
         f"  posture at take-off, optimal - filmed [deg]: {differences}",
+    ]
+    measured = summary.filmed_peak_force_n
+    ratio = summary.peak_force_n / measured if measured > 0 else math.nan
+    if ratio > EXTRAPOLATED_FORCE_RATIO:
+        rows.append(f"  note: the optimum asks {ratio:.1f} times the largest force measured; "
+                    f"F(theta3, theta4) is extrapolated there (see fit.json force_fit)")
+    rows += [
         f"results: {results_dir}",
         f"replay:  skijump replay {results_dir / 'recording.rrd'}",
     ]
