@@ -205,10 +205,16 @@ def test_a_still_knee_is_refused_by_the_six_point_fit():
     # θ3 constant: θ3², θ3 and 1 are the same column up to a factor, for any six instants.
     still_knee = np.array([90.0, 82.0, 140.0, 160.0])
     with pytest.raises(FitError, match="six-point system of \\(3.6\\) is singular .* use "
-                                       "optimize.force_fit = 'least-squares'"):
+                                       "optimize.force_fit = 'along-path'"):
         fit_session(make_session(thetat_deg=still_knee))
     fit = fit_session(make_session(thetat_deg=still_knee, force_fit="least-squares"))
-    assert any("poorly determined" in w for w in fit.force_fit.warnings)
+    assert any("poorly determined" in w and 'force_fit = "along-path"' in w
+               for w in fit.force_fit.warnings)
+    # The along-path fit needs only the hip's motion: F is a quadratic in θ4 then, and
+    # it fits as closely as the full quadratic (the frame means of the plate, not exact).
+    along = fit_session(make_session(thetat_deg=still_knee, force_fit="along-path"))
+    assert along.force_fit.rms_n < 1.01 * fit.force_fit.rms_n + 1e-9
+    assert not any("poorly determined" in w for w in along.force_fit.warnings)
 
 
 def test_a_straight_path_in_knee_and_hip_is_flagged():

@@ -14,11 +14,13 @@ from skijump.fit.force import (
     choose_six,
     design_matrix,
     evaluate_force,
+    fit_along_path,
     fit_force,
     fit_least_squares,
     fit_six_point,
     gauss_solve,
     path_conditioning,
+    path_coordinate,
 )
 
 TRUE = ForceCoefficients(300.0, -400.0, 250.0, 100.0, -150.0, 1500.0)
@@ -68,7 +70,7 @@ def test_paper_coefficients_give_the_papers_force_in_gram_force():
     assert f == pytest.approx(530_630, rel=1e-4)
 
 
-@pytest.mark.parametrize("method", list(ForceFitMethod))
+@pytest.mark.parametrize("method", [ForceFitMethod.SIX_POINT, ForceFitMethod.LEAST_SQUARES])
 def test_a_pure_quadratic_is_recovered_exactly(method):
     report = fit_force(_samples(), method=method)
     np.testing.assert_allclose(report.coefficients.as_array(), TRUE.as_array(), rtol=1e-6)
@@ -164,3 +166,50 @@ def test_fewer_than_six_samples_are_refused():
 def test_force_samples_check_their_shapes():
     with pytest.raises(ValueError, match=r"ForceSamples.force_n: expected shape \(3,\)"):
         ForceSamples(np.zeros(3), np.zeros(3), np.zeros(2), np.zeros(3))
+
+
+def _straight_line(n=25):
+    # θ4 = θ3 − 0.6 rad: knee and hip move equally, so in standardised angles the
+    # path's direction is (1, 1)/√2 and s = (θ3 + θ4 − mean)/(√2 std θ3).
+    knee = np.linspace(1.4, 2.4, n)
+    return knee, knee - 0.6
+
+
+def test_along_path_recovers_a_quadratic_along_a_straight_line_and_is_constant_across():
+    knee, hip = _straight_line()
+    position = (knee - knee.mean()) * np.sqrt(2.0)  # distance along the line [rad]
+    force = 1200.0 + 800.0 * position - 900.0 * position**2
+    report = fit_along_path(ForceSamples(knee, hip, force, np.arange(25.0)))
+    got = evaluate_force(report.coefficients, knee, hip)
+    np.testing.assert_allclose(got, force, rtol=1e-9)
+    assert report.rms_n == pytest.approx(0.0, abs=1e-6)
+    assert report.loo_rms_n == pytest.approx(0.0, abs=1e-6)
+    assert report.method == "along-path"
+    assert report.warnings == ()
+    # Across the line (θ3 + δ, θ4 − δ) the force does not change; along it, it does.
+    for delta in (-0.5, 0.1, 0.8):
+        across = evaluate_force(report.coefficients, knee + delta, hip - delta)
+        np.testing.assert_allclose(across, force, rtol=1e-9)
+    # Written out: F = −450 (θ3 + θ4)² + ... so a = c = f/2 (the (3.6) form of s²).
+    a, _, c, _, f, _ = report.coefficients.as_array()
+    assert a == pytest.approx(-450.0) and c == pytest.approx(-450.0)
+    assert f == pytest.approx(-900.0)
+
+
+def test_path_coordinate_is_the_principal_direction_of_the_standardised_samples():
+    knee, hip = _straight_line()
+    p, q, r = path_coordinate(knee, hip)
+    s = p * knee + q * hip + r
+    assert p == pytest.approx(q)
+    assert s.mean() == pytest.approx(0.0, abs=1e-12)
+    # Unit direction in standardised angles: s has the spread of √2 standardised units.
+    assert np.std(s) == pytest.approx(np.sqrt(2.0))
+    assert s[-1] > s[0]
+
+
+def test_along_path_fits_a_curved_path_where_the_full_quadratic_is_poorly_determined():
+    # The nearly straight path flagged above: F along it is still fitted closely.
+    samples = _samples(lag=1.02)
+    report = fit_force(samples, method=ForceFitMethod.ALONG_PATH)
+    assert report.rms_n < 1e-3 * np.sqrt(np.mean(samples.force_n**2))
+    assert report.condition_number < 10.0

@@ -254,6 +254,7 @@ class ForceFitMethod(StrEnum):
 
     SIX_POINT = "six-point"  # the paper's interpolation through six instants
     LEAST_SQUARES = "least-squares"  # over all synced samples
+    ALONG_PATH = "along-path"  # quadratic in the position along the samples' path only
 
 
 class InertiaSource(StrEnum):

@@ -2,19 +2,24 @@
 
 F = aθ3² + bθ3 + cθ4² + eθ4 + fθ3θ4 + h, F in N, θ in radians.
 
-Two fits (``optimize.force_fit``):
+Three fits (``optimize.force_fit``):
 
 - six-point: the paper's "bivariate six-point interpolation", the 6×6 system
   solved by Gaussian elimination with partial pivoting (the paper's
   "principal element elimination"), through six instants chosen from the
   best-conditioned system (see :func:`choose_six`);
 - least-squares: over all synced samples (of one session or several of one
-  athlete), with leave-one-out error.
+  athlete), with leave-one-out error;
+- along-path: a quadratic in the position s along the samples' principal
+  direction only, constant across it (:func:`fit_along_path`).
 
 Samples of one take-off lie on one path in (θ3, θ4). A quadratic in two
 variables is then determined only along that path, and exactly singular
-when the path is a conic (a straight line, for instance). The fits warn
-when the scale-free conditioning of the samples says so.
+when the path is a conic (a straight line, for instance); off the path its
+values are whatever the fit's null space made them, and an optimizer that
+searches the (θ3, θ4) box finds them (on li-baoquan-k45, F ≈ 88 kN at knee
+91°, hip 38°). The two full fits warn when the scale-free conditioning of
+the samples says so; the along-path fit is the remedy.
 """
 
 from __future__ import annotations
@@ -40,6 +45,8 @@ __all__ = [
     "choose_six",
     "fit_six_point",
     "fit_least_squares",
+    "path_coordinate",
+    "fit_along_path",
     "fit_force",
     "path_conditioning",
     "POORLY_DETERMINED_CONDITION",
@@ -178,7 +185,7 @@ def _warnings(samples: ForceSamples) -> tuple[str, ...]:
     message = (f"F(theta3, theta4) is poorly determined: the {len(samples)} samples lie close "
                f"to one path in (theta3, theta4) (standardised condition number {kappa:.3g} > "
                f"{POORLY_DETERMINED_CONDITION:g}); the quadratic is reliable only along the "
-               f"filmed path")
+               f"filmed path: use optimize.force_fit = \"along-path\"")
     logger.warning(message)
     return (message,)
 
@@ -321,6 +328,14 @@ def fit_six_point(samples: ForceSamples, /, *,
                           _warnings(samples))
 
 
+def _standardisation(t3: NDArray[np.float64], t4: NDArray[np.float64]
+                     ) -> tuple[float, float, float, float]:
+    """Means and standard deviations of θ3, θ4 (a still angle's deviation taken as 1)."""
+    s3 = float(np.std(t3)) if np.std(t3) >= STILL_RAD else 1.0
+    s4 = float(np.std(t4)) if np.std(t4) >= STILL_RAD else 1.0
+    return float(t3.mean()), float(t4.mean()), s3, s4
+
+
 def _standardised_solve(t3: NDArray[np.float64], t4: NDArray[np.float64],
                         force: NDArray[np.float64]) -> NDArray[np.float64]:
     """Least squares in standardised angles, coefficients returned for raw θ [rad].
@@ -328,9 +343,7 @@ def _standardised_solve(t3: NDArray[np.float64], t4: NDArray[np.float64],
     Standardising makes the minimum-norm solution (for a nearly singular
     path) independent of units and offsets.
     """
-    m3, m4 = t3.mean(), t4.mean()
-    s3 = np.std(t3) if np.std(t3) >= STILL_RAD else 1.0
-    s4 = np.std(t4) if np.std(t4) >= STILL_RAD else 1.0
+    m3, m4, s3, s4 = _standardisation(t3, t4)
     u, w = (t3 - m3) / s3, (t4 - m4) / s4
     big_a, big_b, big_c, big_e, big_f, big_h = np.linalg.lstsq(
         design_matrix(u, w), force, rcond=1e-10)[0]
@@ -369,9 +382,84 @@ def fit_least_squares(samples: ForceSamples, /) -> ForceFitReport:
                           _condition(rows), _warnings(samples))
 
 
+def path_coordinate(knee_rad: ArrayLike, hip_rad: ArrayLike) -> tuple[float, float, float]:
+    """The samples' path coordinate s = p θ3 + q θ4 + r [-], θ in radians.
+
+    s = d·(u, w), the position along the principal direction d of the
+    standardised samples u = (θ3 − mean)/std, w = (θ4 − mean)/std (the first
+    right singular vector of their k×2 matrix, signed so that s grows with
+    the angle that moves most); written out for raw θ.
+
+    Returns
+    -------
+    p, q, r
+        s = p θ3 + q θ4 + r, p and q in 1/rad.
+    """
+    t3 = np.asarray(knee_rad, dtype=np.float64)
+    t4 = np.asarray(hip_rad, dtype=np.float64)
+    m3, m4, s3, s4 = _standardisation(t3, t4)
+    centred = np.stack([(t3 - m3) / s3, (t4 - m4) / s4], axis=-1)
+    direction = np.linalg.svd(centred, full_matrices=False)[2][0]
+    if direction[np.argmax(np.abs(direction))] < 0:
+        direction = -direction
+    p, q = direction[0] / s3, direction[1] / s4
+    return float(p), float(q), float(-(p * m3 + q * m4))
+
+
+def _along_path_solve(t3: NDArray[np.float64], t4: NDArray[np.float64],
+                      force: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+    """Eq. (3.6)'s coefficients of F = α s² + β s + γ, and the condition of [s², s, 1].
+
+    With s = p θ3 + q θ4 + r, F expands into (3.6)'s monomials as
+    a = α p², b = (2α r + β) p, c = α q², e = (2α r + β) q, f = 2α p q,
+    h = α r² + β r + γ [N, θ in rad].
+    """
+    p, q, r = path_coordinate(t3, t4)
+    s = p * t3 + q * t4 + r
+    rows = np.stack([s * s, s, np.ones_like(s)], axis=-1)
+    alpha, beta, gamma = np.linalg.lstsq(rows, force, rcond=None)[0]
+    slope = 2.0 * alpha * r + beta
+    coefficients = np.array([alpha * p * p, slope * p, alpha * q * q, slope * q,
+                             2.0 * alpha * p * q, alpha * r * r + beta * r + gamma])
+    return coefficients, _condition(rows)
+
+
+def fit_along_path(samples: ForceSamples, /) -> ForceFitReport:
+    """F as a quadratic in the position along the samples' path, constant across it.
+
+    F(θ3, θ4) = α s² + β s + γ with s of :func:`path_coordinate`, fitted by
+    least squares and written as Eq. (3.6)'s six coefficients (a quadratic
+    in θ3, θ4 whose level lines cross the path). It asks of the samples only
+    what one take-off's path determines: F along the path. Off the path it
+    neither rises nor falls across it, so the optimizer cannot draw on
+    values the data never constrained.
+
+    Returns
+    -------
+    ForceFitReport
+        ``rms_n``: residual RMS; ``loo_rms_n``: leave-one-out RMS (each
+        sample predicted by the fit, path direction included, to all
+        others); ``condition_number``: of the k×3 design [s², s, 1].
+    """
+    t3, t4, force = samples.knee_rad, samples.hip_rad, samples.force_n
+    coefficients, condition = _along_path_solve(t3, t4, force)
+    rows = design_matrix(t3, t4)
+    residual = rows @ coefficients - force
+    loo = np.empty(len(samples))
+    keep = np.ones(len(samples), dtype=bool)
+    for i in range(len(samples)):
+        keep[i] = False
+        loo[i] = rows[i] @ _along_path_solve(t3[keep], t4[keep], force[keep])[0] - force[i]
+        keep[i] = True
+    return ForceFitReport(ForceCoefficients.from_array(coefficients),
+                          ForceFitMethod.ALONG_PATH.value, _rms(residual), _rms(loo), condition,
+                          ())
+
+
 _FITS: Mapping[ForceFitMethod, Callable[[ForceSamples], ForceFitReport]] = {
     ForceFitMethod.SIX_POINT: fit_six_point,
     ForceFitMethod.LEAST_SQUARES: fit_least_squares,
+    ForceFitMethod.ALONG_PATH: fit_along_path,
 }
 
 
@@ -385,7 +473,7 @@ def fit_force(samples: ForceSamples | Sequence[ForceSamples], /, *,
         One :class:`ForceSamples`, or a sequence of them (several sessions of
         one athlete), pooled.
     method
-        ``SIX_POINT`` or ``LEAST_SQUARES``.
+        ``SIX_POINT``, ``LEAST_SQUARES`` or ``ALONG_PATH``.
 
     Raises
     ------

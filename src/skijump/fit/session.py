@@ -119,7 +119,7 @@ def _fit_force(session: Session, samples: ForceSamples) -> ForceFitReport:
     except np.linalg.LinAlgError:  # a ValueError too: catch it first
         raise FitError("the six-point system of (3.6) is singular for every choice of six "
                        "instants: the (theta3, theta4) samples lie on one conic path; use "
-                       "optimize.force_fit = 'least-squares'", file=session.force.source,
+                       "optimize.force_fit = 'along-path'", file=session.force.source,
                        location="take-off window") from None
     except ValueError as error:
         raise FitError(f"cannot fit F(theta3, theta4): {error} (film frames inside the take-off "
