@@ -1,11 +1,13 @@
 """How long ``write_recording`` takes for a 200-frame session with video (target: < 1 s).
 
-Run: ``python bench/viz_bench.py [--frames 200] [--size 1280x720] [--repeat 3]``.
+Run: ``python bench/viz_bench.py [--frames 200] [--size 1280x720] [--repeat 3]``, or
+``python bench/viz_bench.py --session sample_data/li-baoquan-k45`` for a real session.
 
-The session is the synthetic jump of the viz tests; its film is written here
+The synthetic session is the jump of the viz tests; its film is written here
 with film-grain noise, so JPEG re-encoding costs what a real film costs rather
-than what a flat grey frame costs. Imports and building the records are not
-timed; decoding, re-encoding, logging and writing the file are.
+than what a flat grey frame costs. With ``--session`` the session is read,
+fitted and optimised first (not timed). Imports and building the records are
+not timed; decoding, re-encoding, logging and writing the file are.
 """
 
 from __future__ import annotations
@@ -40,18 +42,38 @@ def grainy_video(path: Path, frames: int, size: tuple[int, int]) -> VideoSource:
     return VideoSource(path, frames, FPS, size[0], size[1])
 
 
+def synthetic_records(root: Path, frames: int, size: tuple[int, int]) -> tuple:
+    session, fit, solution = make_records(root, video=False, frames=frames)
+    return replace(session, video=grainy_video(root / "grain.mp4", frames, size)), fit, solution
+
+
+def session_records(session_dir: Path) -> tuple:
+    from skijump import fit, ingest, optimize
+
+    session = ingest.read_session(session_dir)
+    fitted = fit.fit_session(session)
+    return session, fitted, optimize.solve(fitted.problem)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=200)
     parser.add_argument("--size", default="1280x720", help="video WIDTHxHEIGHT")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--session", type=Path, help="a session folder instead of the "
+                        "synthetic jump (--frames and --size are then the session's)")
     args = parser.parse_args()
-    size = tuple(int(v) for v in args.size.split("x"))
     with tempfile.TemporaryDirectory() as folder:
         root = Path(folder)
-        session, fit, solution = make_records(root, video=False, frames=args.frames)
-        session = replace(session, video=grainy_video(root / "grain.mp4", args.frames, size))
-        scale = min(1.0, 1280 / max(size))
+        if args.session is None:
+            size = tuple(int(v) for v in args.size.split("x"))
+            session, fit, solution = synthetic_records(root, args.frames, size)
+        else:
+            session, fit, solution = session_records(args.session)
+        scene = build_scene(session, fit, solution)
+        frames = int(np.count_nonzero(scene.view.video_index >= 0))
+        video = session.video
+        size = (0, 0) if video is None else (video.width_px, video.height_px)
         timings = {"build_scene": [], "write_recording": [], "write_posture_png": []}
         for _ in range(args.repeat):
             t0 = time.perf_counter()
@@ -65,11 +87,12 @@ def main() -> None:
             timings["write_recording"].append(t2 - t1)
             timings["write_posture_png"].append(t3 - t2)
         megabytes = (root / "recording.rrd").stat().st_size / 1e6
-    print(f"{args.frames} frames, video {size[0]}x{size[1]} (logged at scale {scale:.2f}), "
+    print(f"{session.session_id}: {scene.frame.shape[0]} film frames, {frames} with video "
+          f"{size[0]}x{size[1]} (logged at scale {scene.view.image_scale:.2f}), "
           f"recording {megabytes:.1f} MB")
     for name, values in timings.items():
-        print(f"  {name:18s} best {min(values):.3f} s, median {np.median(values):.3f} s "
-              f"of {args.repeat}")
+        print(f"  {name:18s} first {values[0]:.3f} s, best {min(values):.3f} s, "
+              f"median {np.median(values):.3f} s of {args.repeat}")
 
 
 if __name__ == "__main__":

@@ -75,12 +75,13 @@ def _send_figure(rec: rr.RecordingStream, path: str, points: NDArray[np.float64]
     """Joints and bones of a figure at every film frame; NaN points are left out."""
     ok = np.all(np.isfinite(points), axis=-1)  # (n, 9)
     bone_ok = ok[:, _BONE_INDEX[:, 0]] & ok[:, _BONE_INDEX[:, 1]]  # (n, bones)
-    strips = points[:, _BONE_INDEX, :][bone_ok]  # (k, 2, 2)
+    # One (k, 2, 2) array: Rerun converts it in one go, a list strip by strip (20× slower).
+    strips = np.ascontiguousarray(points[:, _BONE_INDEX, :][bone_ok], dtype=np.float32)
     rec.log(f"{path}/bones", rr.LineStrips2D.from_fields(colors=[rgb], radii=[radius],
                                                          draw_order=30.0),
             static=True, strict=strict)
     rec.send_columns(f"{path}/bones", indexes=_indexes(scene),
-                     columns=rr.LineStrips2D.columns(strips=list(strips)).partition(
+                     columns=rr.LineStrips2D.columns(strips=strips).partition(
                          bone_ok.sum(axis=1)), strict=strict)
     names = np.broadcast_to(np.array(LANDMARKS), ok.shape)[ok]
     rec.log(f"{path}/joints", rr.Points2D.from_fields(colors=[rgb], radii=[1.6 * radius],
