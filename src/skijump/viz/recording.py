@@ -84,7 +84,7 @@ def _send_figure(rec: rr.RecordingStream, path: str, points: NDArray[np.float64]
                      columns=rr.LineStrips2D.columns(strips=strips).partition(
                          bone_ok.sum(axis=1)), strict=strict)
     names = np.broadcast_to(np.array(LANDMARKS), ok.shape)[ok]
-    rec.log(f"{path}/joints", rr.Points2D.from_fields(colors=[rgb], radii=[1.6 * radius],
+    rec.log(f"{path}/joints", rr.Points2D.from_fields(colors=[rgb], radii=[1.5 * radius],
                                                       show_labels=labels, draw_order=31.0),
             static=True, strict=strict)
     columns = rr.Points2D.columns(positions=points[ok], labels=list(names) if labels else None)
@@ -235,14 +235,14 @@ def blueprint(scene: Scene) -> rrb.Blueprint:
 def log_scene(rec: rr.RecordingStream, scene: Scene, *, strict: bool = False) -> int:
     """Log everything of ``scene`` to ``rec``; returns the number of film frames with an image."""
     frames = _log_video(rec, scene, strict)
-    radius = max(1.0, 0.006 * scene.focus_size_px)
+    radius = max(1.0, 0.004 * scene.focus_size_px)
     _send_figure(rec, "film/filmed", scene.filmed_px, scene, FILMED_RGB, radius=radius,
                  labels=True, strict=strict)
     _send_figure(rec, "film/optimal", scene.optimal_px, scene, OPTIMAL_RGB, radius=radius,
                  labels=False, strict=strict)
     x0, y0, _, _ = scene.focus_px
-    step = 0.05 * scene.focus_size_px
-    _legend(rec, "film/legend", (x0 + step, y0 + step), step, 2.5 * radius, strict)
+    step = 0.06 * scene.focus_size_px  # room for the label under each dot
+    _legend(rec, "film/legend", (x0 + step, y0 + step), step, 1.5 * radius, strict)
     flip = np.array([1.0, -1.0])  # the viewer's 2-D y points down; the body frame's up
     _send_figure(rec, "posture/filmed", scene.filmed_body_m * flip, scene, FILMED_RGB,
                  radius=0.012, labels=False, strict=strict)
