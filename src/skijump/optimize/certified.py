@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 from skijump.optimize.model import SEGMENT_DIRECTION_MATRIX, SEGMENT_DIRECTION_OFFSET
 from skijump.optimize.stage import StageProgram
 
-__all__ = ["StageOptimum", "solve_certified", "hessian_bound"]
+__all__ = ["StageOptimum", "RemainderBound", "solve_certified"]
 
 logger = logging.getLogger(__name__)
 
@@ -79,74 +79,118 @@ class StageOptimum:
     boxes: int
 
 
-#: |D| and Σ-free parts of the bounds on A_r's derivatives (A_r = Σ S_m sin(D_m·θ + const)).
-_ABS_D = np.abs(SEGMENT_DIRECTION_MATRIX)
-_ABS_DD = np.einsum("mi,mj->mij", _ABS_D, _ABS_D)
+@dataclass(frozen=True)
+class RemainderBound:
+    """B(d) ≥ dᵀ∇²v²(ξ)d for every ξ of a box and every step d that stays in it.
 
+    v² = u1² + u2² with u1 = c1 − α1 A_r − β1 F, u2 = c2 + α2 A_r + β2 F
+    (Eq. (3.3)/(3.4) of one stage), A_r = Σ S_m sin(P_m·y + const) (3.5) and
+    F(y) a quadratic with constant Hessian H (3.6), in coordinates y with the
+    posture affine in y. Then
 
-def _force_range(program: StageProgram, lower: NDArray[np.float64],
-                 upper: NDArray[np.float64]) -> tuple[float, float]:
-    """Exact range of F(θ3, θ4) (3.6) over the rectangle of θ3, θ4 [N].
+        dᵀ∇²v²d = 2(∇u1·d)² + 2(∇u2·d)² + 2k_A dᵀ∇²A_r d + 2s dᵀHd,
 
-    A quadratic's extremes on a rectangle lie at a corner, at a stationary
-    point of an edge, or at the interior stationary point.
+    k_A = α2u2 − α1u1, s = β2u2 − β1u1, and with ξ = r + τd on the step from
+    r (τ ∈ [0, 1]), ∇F(ξ)·d = g_F·d + τ dᵀHd exactly (g_F = ∇F(r)), so
+
+    - |∇u_i·d| ≤ |α_i| Σ_m S_m |P_m·d| + |β_i| (|g_F·d| + dᵀ|H|d) =: e_i(d);
+    - |dᵀ∇²A_r d| ≤ Σ_m S_m (P_m·d)²;
+    - s dᵀHd ≤ s⁺ dᵀH₊d + s⁻ dᵀ(−H₋)d, H = H₊ + H₋ split by the signs of its
+      eigenvalues, |H| = H₊ − H₋, s⁺ = max(s, 0), s⁻ = max(−s, 0) over the box;
+
+    B(d) = 2e1² + 2e2² + 2 max|k_A| Σ_m S_m (P_m·d)² + 2(s⁺ dᵀH₊d − s⁻ dᵀH₋d).
+    Each term is convex in d, so g·d + ½B(d) over a polytope peaks at a vertex.
+    F's curvature enters only through H's own quadratic form, so a force that
+    is flat along a direction (a fit from samples along one path) costs
+    nothing along it; the large rank-one part 2β²(g_F·d)² is exact; and k_A,
+    s come from the range of F over each box (:meth:`curvatures`), not over
+    the whole stage box, where an extrapolated fit can reach 100 times the
+    force at the optimum.
+
+    Attributes: ``drag_factor`` .. ``normal_offset`` α1, β1, c1, α2, β2, c2 of
+    the stage; ``phase_matrix`` P (4, 3); ``area_weights`` S (4,) [m²];
+    ``force_hessian`` H, ``force_hessian_pos`` H₊ and ``force_hessian_neg``
+    −H₋ (PSD) (3, 3) [N per unit y²].
     """
-    f = program.force
-    lo3, hi3, lo4, hi4 = float(lower[1]), float(upper[1]), float(lower[2]), float(upper[2])
 
-    def clip(x: float, lo: float, hi: float) -> float:
-        return min(max(x, lo), hi)
+    drag_factor: float
+    friction_factor: float
+    along_offset: float
+    lift_factor: float
+    force_factor: float
+    normal_offset: float
+    phase_matrix: NDArray[np.float64]
+    area_weights: NDArray[np.float64]
+    force_hessian: NDArray[np.float64]
+    force_hessian_pos: NDArray[np.float64]
+    force_hessian_neg: NDArray[np.float64]
 
-    points = [(t3, t4) for t3 in (lo3, hi3) for t4 in (lo4, hi4)]
-    if f.a != 0:
-        points += [(clip(-(f.b + f.f * t4) / (2 * f.a), lo3, hi3), t4) for t4 in (lo4, hi4)]
-    if f.c != 0:
-        points += [(t3, clip(-(f.e + f.f * t3) / (2 * f.c), lo4, hi4)) for t3 in (lo3, hi3)]
-    det = 4 * f.a * f.c - f.f**2
-    if det != 0:
-        points.append((clip((f.f * f.e - 2 * f.c * f.b) / det, lo3, hi3),
-                       clip((f.f * f.b - 2 * f.a * f.e) / det, lo4, hi4)))
-    values = [(f.a * t3 + f.b) * t3 + (f.c * t4 + f.e) * t4 + f.f * t3 * t4 + f.h
-              for t3, t4 in points]
-    return min(values), max(values)
+    @classmethod
+    def from_program(cls, program: StageProgram,
+                     to_posture: NDArray[np.float64]) -> RemainderBound:
+        """B for NP(j) in coordinates y with θ = ``to_posture`` y + const."""
+        f = program.force
+        force_jacobian = to_posture[1:3]  # θ3, θ4 against y
+        hessian = force_jacobian.T @ np.array([[2 * f.a, f.f], [f.f, 2 * f.c]]) \
+            @ force_jacobian
+        eigenvalues, vectors = np.linalg.eigh(hessian)
+        return cls(
+            drag_factor=program.drag_factor,
+            friction_factor=program.friction_factor,
+            along_offset=program.along_offset,
+            lift_factor=program.lift_factor,
+            force_factor=program.force_factor,
+            normal_offset=program.normal_offset,
+            phase_matrix=SEGMENT_DIRECTION_MATRIX @ to_posture,
+            area_weights=np.abs(program.frontal_area_m2),
+            force_hessian=hessian,
+            force_hessian_pos=(vectors * np.maximum(eigenvalues, 0.0)) @ vectors.T,
+            force_hessian_neg=(vectors * np.maximum(-eigenvalues, 0.0)) @ vectors.T,
+        )
 
+    def force_range(self, force_centre: NDArray[np.float64],
+                    force_gradient_centre: NDArray[np.float64],
+                    half: NDArray[np.float64]) -> tuple[NDArray[np.float64],
+                                                        NDArray[np.float64]]:
+        """Bounds on F over boxes c ± h from F(c) (n,) and ∇F(c) (n, 3) [N].
 
-def hessian_bound(program: StageProgram, lower: NDArray[np.float64],
-                  upper: NDArray[np.float64]) -> NDArray[np.float64]:
-    """M with |∂²v²/∂θ_i∂θ_j| ≤ M_ij everywhere in the box [lower, upper] [m²/s² per rad²].
+        F(c + d) = F(c) + ∇F(c)·d + ½dᵀHd exactly, and over |d| ≤ h,
+        ½dᵀH₊d ≤ ½ hᵀ|H₊|h (likewise H₋).
+        """
+        linear = np.abs(force_gradient_centre) @ half
+        up = 0.5 * half @ np.abs(self.force_hessian_pos) @ half
+        down = 0.5 * half @ np.abs(self.force_hessian_neg) @ half
+        return force_centre - linear - down, force_centre + linear + up
 
-    v² = u1² + u2², so ∇²v² = 2(∇u1∇u1ᵀ + ∇u2∇u2ᵀ) + 2u1∇²u1 + 2u2∇²u2, and each
-    factor is bounded over the box: |∂A_r/∂θ_i| ≤ Σ_m S_m |D_mi| and
-    |∂²A_r/∂θ_i∂θ_j| ≤ Σ_m S_m |D_mi D_mj| (A_r = Σ S_m sin(D_m·θ + const),
-    Eq. (3.5)); F's gradient is linear (extremes at the corners) and its
-    Hessian constant; |u| from the ranges of A_r (|A_r| ≤ ΣS) and F.
-    """
-    s = np.abs(program.frontal_area_m2)
-    grad_area = s @ _ABS_D
-    hess_area = np.tensordot(s, _ABS_DD, axes=1)
-    f = program.force
-    corners34 = [(t3, t4) for t3 in (float(lower[1]), float(upper[1]))
-                 for t4 in (float(lower[2]), float(upper[2]))]
-    grad_force = np.array([
-        0.0,
-        max(abs(2 * f.a * t3 + f.b + f.f * t4) for t3, t4 in corners34),
-        max(abs(2 * f.c * t4 + f.e + f.f * t3) for t3, t4 in corners34),
-        0.0,
-    ])
-    hess_force = np.zeros((4, 4))
-    hess_force[1:3, 1:3] = np.abs([[2 * f.a, f.f], [f.f, 2 * f.c]])
-    area_max = float(s.sum())
-    force_lo, force_hi = _force_range(program, lower, upper)
-    corners = [(area, force) for area in (-area_max, area_max) for force in (force_lo, force_hi)]
-    u1_max = max(abs(program.along_offset - program.drag_factor * a_
-                     - program.friction_factor * f_) for a_, f_ in corners)
-    u2_max = max(abs(program.normal_offset + program.lift_factor * a_
-                     + program.force_factor * f_) for a_, f_ in corners)
-    g1 = program.drag_factor * grad_area + program.friction_factor * grad_force
-    g2 = program.lift_factor * grad_area + program.force_factor * grad_force
-    h1 = program.drag_factor * hess_area + program.friction_factor * hess_force
-    h2 = program.lift_factor * hess_area + program.force_factor * hess_force
-    return 2.0 * (np.outer(g1, g1) + np.outer(g2, g2)) + 2.0 * (u1_max * h1 + u2_max * h2)
+    def curvatures(self, force_lo: NDArray[np.float64], force_hi: NDArray[np.float64]
+                   ) -> NDArray[np.float64]:
+        """(max|k_A|, s⁺, s⁻) per box (n, 3) from F's range; A_r within ±ΣS (3.5)."""
+        area_max = float(self.area_weights.sum())
+        k_area, k_force = [], []
+        for area in (-area_max, area_max):  # k_A and s are affine in (A_r, F): corners
+            for force in (force_lo, force_hi):
+                u1 = self.along_offset - self.drag_factor * area - self.friction_factor * force
+                u2 = self.normal_offset + self.lift_factor * area + self.force_factor * force
+                k_area.append(self.lift_factor * u2 - self.drag_factor * u1)
+                k_force.append(self.force_factor * u2 - self.friction_factor * u1)
+        k_area, k_force = np.array(k_area), np.array(k_force)
+        return np.stack([np.abs(k_area).max(axis=0), np.maximum(k_force.max(axis=0), 0.0),
+                         np.maximum(-k_force.min(axis=0), 0.0)], axis=-1)
+
+    def __call__(self, step: NDArray[np.float64], force_gradient: NDArray[np.float64],
+                 curvatures: NDArray[np.float64]) -> NDArray[np.float64]:
+        """B(d) [m²/s²] for steps d (..., 3) from points where ∇F = ``force_gradient``
+        (..., 3), with (max|k_A|, s⁺, s⁻) = ``curvatures`` (..., 3) of their box."""
+        phase_step = step @ self.phase_matrix.T
+        area_first = np.abs(phase_step) @ self.area_weights
+        area_second = (phase_step * phase_step) @ self.area_weights
+        h_pos = np.einsum("...i,ij,...j->...", step, self.force_hessian_pos, step)
+        h_neg = np.einsum("...i,ij,...j->...", step, self.force_hessian_neg, step)
+        force_first = np.abs(np.einsum("...i,...i->...", step, force_gradient)) + h_pos + h_neg
+        e1 = abs(self.drag_factor) * area_first + abs(self.friction_factor) * force_first
+        e2 = abs(self.lift_factor) * area_first + abs(self.force_factor) * force_first
+        return 2.0 * (e1 * e1 + e2 * e2 + curvatures[..., 0] * area_second
+                      + curvatures[..., 1] * h_pos + curvatures[..., 2] * h_neg)
 
 
 class _Reduced:
@@ -183,14 +227,9 @@ class _Reduced:
     def posture(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
         return y @ self.to_posture.T + self.posture_offset
 
-    def taylor_curvature(self) -> NDArray[np.float64]:
-        """M of :func:`hessian_bound` over every θ a reduced box can reach, in θ."""
-        ends = np.stack([self.lower, self.upper]) @ np.diag(self.a)
-        lower = self.program.lower_rad.copy()
-        upper = self.program.upper_rad.copy()
-        lower[self.k] = self.posture_offset[self.k] + ends.min(axis=0).sum()
-        upper[self.k] = self.posture_offset[self.k] + ends.max(axis=0).sum()
-        return hessian_bound(self.program, lower, upper)
+    def remainder_bound(self) -> RemainderBound:
+        """B of :class:`RemainderBound` in the reduced coordinates y."""
+        return RemainderBound.from_program(self.program, self.to_posture)
 
     def _factors(self, y: NDArray[np.float64]):
         p, f = self.program, self.program.force
@@ -201,24 +240,26 @@ class _Reduced:
         force = (f.a * t3 + f.b) * t3 + (f.c * t4 + f.e) * t4 + f.f * t3 * t4 + f.h
         u1 = p.along_offset - p.drag_factor * area - p.friction_factor * force
         u2 = p.normal_offset + p.lift_factor * area + p.force_factor * force
-        return phase, t3, t4, u1, u2
+        return phase, t3, t4, u1, u2, force
 
     def value(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
         """v² at reduced points y [m²/s²]."""
-        _, _, _, u1, u2 = self._factors(y)
+        _, _, _, u1, u2, _ = self._factors(y)
         return u1 * u1 + u2 * u2
 
-    def value_and_gradient(self, y: NDArray[np.float64]) -> tuple[NDArray[np.float64],
-                                                                   NDArray[np.float64]]:
-        """v² and ∂v²/∂y at reduced points y."""
+    def value_and_gradients(self, y: NDArray[np.float64]) -> tuple[
+            NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+            NDArray[np.float64]]:
+        """v², ∂v²/∂y, F and ∂F/∂y at reduced points y."""
         p, f = self.program, self.program.force
-        phase, t3, t4, u1, u2 = self._factors(y)
+        phase, t3, t4, u1, u2, force = self._factors(y)
         d_area = (np.cos(phase) * self.area_weights) @ self.phase_matrix
         d_force = (2 * f.a * t3 + f.b + f.f * t4)[..., None] * self.to_posture[1] \
             + (2 * f.c * t4 + f.e + f.f * t3)[..., None] * self.to_posture[2]
         k_area = 2.0 * (p.lift_factor * u2 - p.drag_factor * u1)
         k_force = 2.0 * (p.force_factor * u2 - p.friction_factor * u1)
-        return u1 * u1 + u2 * u2, k_area[..., None] * d_area + k_force[..., None] * d_force
+        return (u1 * u1 + u2 * u2, k_area[..., None] * d_area + k_force[..., None] * d_force,
+                force, d_force)
 
     def vertices(self, centre: NDArray[np.float64],
                  half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
@@ -250,20 +291,21 @@ class _Reduced:
 
 
 def solve_certified(program: StageProgram, *,
-                    tolerance_mps: float = DEFAULT_TOLERANCE_MPS) -> StageOptimum:
+                    tolerance_mps: float = DEFAULT_TOLERANCE_MPS,
+                    box_budget: int = _MAX_BOXES) -> StageOptimum:
     """Global optimum of NP(j) by branch and bound, proved to ``tolerance_mps``.
 
     Each box Y ∩ slab (a polytope with vertices V) gets the smaller of two
-    upper bounds on v², both from Taylor's theorem with the Hessian bound M:
+    upper bounds on v², both from Taylor's theorem with the remainder bound
+    B of :class:`RemainderBound` (convex in the step):
 
-    - about the centre c: v²(c) + max_V g_c·(v − c) + ½ ζᵀMζ, ζ = |J| h;
-    - about the best vertex p: every y in the polytope is p + Σλ_i(v_i − p)
-      with λ ≥ 0, Σλ ≤ 1, and g_p·(y − p) + ½ Σ_k R_k ζ_k² (R = row sums of
-      M, ζ = |J||y − p|) is convex in λ, so its maximum over the polytope is
-      at a vertex: v²(p) + max(0, max_i g_p·(v_i − p) + ½ Σ_k R_k ζ_ik²).
+    - about the centre c: v²(c) + max_V [g_c·(v − c) + ½B(v − c)];
+    - about the best vertex p: v²(p) + max(0, max_V [g_p·(v − p) + ½B(v − p)]).
 
-    The second proves a vertex optimum (the common case: F pushes to a box
-    end) on a coarse box, where the first would need small boxes.
+    A convex function of the step peaks over the polytope at one of its
+    vertices, so each is a bound over the whole polytope. The second proves
+    a vertex optimum (the common case: F pushes to a box end) on a coarse
+    box; the first takes over near an optimum inside a face or edge.
 
     Parameters
     ----------
@@ -271,24 +313,25 @@ def solve_certified(program: StageProgram, *,
         NP(j); feasible (see :func:`~skijump.optimize.stage.check_feasible`).
     tolerance_mps
         Optimality to prove [m/s].
+    box_budget
+        Most open boxes one level may split into; past it the search stops.
 
     Returns
     -------
     StageOptimum
-        The optimum, with the proved gap (≤ ``tolerance_mps`` unless the box
-        budget ran out, which is logged).
+        The optimum, with the proved gap: ≤ ``tolerance_mps``, or larger
+        when the box budget ran out, which is then logged as a warning
+        (the posture is the best found and feasible, but not proved).
     """
     reduced = _Reduced(program)
-    curvature = reduced.taylor_curvature()
-    row_sums = curvature.sum(axis=1)
-    jac_abs = np.abs(reduced.to_posture)
+    remainder = reduced.remainder_bound()
 
     best_q, best_y = -np.inf, program.previous_posture_rad[reduced.free].copy()
     centre = ((reduced.lower + reduced.upper) / 2.0)[None, :]
     half = (reduced.upper - reduced.lower) / 2.0
     if half.max() > 0:  # the whole box is hardly ever proved at once: start one level down
         centre, half = _split(centre, half, _FIRST_PIECES)
-    closed_bound, open_bound, evaluated = -np.inf, -np.inf, 0
+    closed_bound, open_bound, evaluated, exhausted = -np.inf, -np.inf, 0, False
     for _level in range(_MAX_LEVELS):
         deltas, feasible = reduced.vertices(centre, half)
         rows = np.flatnonzero(feasible.any(axis=1))
@@ -306,27 +349,20 @@ def solve_certified(program: StageProgram, *,
         i = int(np.argmax(top_q))
         if top_q[i] > best_q:
             best_q, best_y = float(top_q[i]), top_y[i].copy()
-        # bound about the best vertex
-        _, top_g = reduced.value_and_gradient(top_y)
-        offsets = points - top_y[:, None, :]
-        box_of = np.nonzero(feasible)[0]
-        live = offsets[feasible]
-        spread = np.abs(live) @ jac_abs.T
-        excess = np.full(feasible.shape, -np.inf)
-        excess[feasible] = np.einsum("kd,kd->k", live, top_g[box_of]) \
-            + 0.5 * (spread * spread) @ row_sums
-        bound = top_q + np.maximum(excess.max(axis=1), 0.0)
         tolerance_q = tolerance_mps * np.sqrt(max(best_q, 0.0))  # half of 2v·tol: a margin
+        # curvature of each box from F's range over it, about the box centre
+        centre_q, centre_g, centre_f, centre_gf = reduced.value_and_gradients(centre)
+        curvatures = remainder.curvatures(*remainder.force_range(centre_f, centre_gf, half))
+        # bound about the best vertex
+        _, top_g, _, top_gf = reduced.value_and_gradients(top_y)
+        bound = top_q + np.maximum(_taylor_excess(points - top_y[:, None, :], feasible, top_g,
+                                                  top_gf, curvatures, remainder), 0.0)
         # bound about the centre, where the first does not prune
         open_ = np.flatnonzero(bound > best_q + tolerance_q)
         if open_.size:
-            centre_q, centre_g = reduced.value_and_gradient(centre[open_])
-            linear = np.einsum("nkd,nd->nk", deltas[open_], centre_g)
-            linear = np.where(feasible[open_], linear, -np.inf).max(axis=1)
-            zeta = jac_abs @ half
-            bound[open_] = np.minimum(bound[open_], centre_q + linear
-                                      + 0.5 * zeta @ curvature @ zeta)
-        tolerance_q = tolerance_mps * np.sqrt(max(best_q, 0.0))  # half of 2v·tol: a margin
+            bound[open_] = np.minimum(bound[open_], centre_q[open_] + _taylor_excess(
+                deltas[open_], feasible[open_], centre_g[open_], centre_gf[open_],
+                curvatures[open_], remainder))
         keep = bound > best_q + tolerance_q
         if not np.all(keep):
             closed_bound = max(closed_bound, float(bound[~keep].max()))
@@ -335,15 +371,31 @@ def solve_certified(program: StageProgram, *,
             break
         open_bound = float(bound[keep].max())
         centre = centre[keep]
-        if centre.shape[0] * _PIECES**3 > _MAX_BOXES:
-            logger.warning("stage %d: box budget reached; the gap is reported as found",
-                           program.stage)
+        if centre.shape[0] * _PIECES**3 > box_budget:
+            exhausted = True
             break
         centre, half = _split(centre, half, _PIECES)
+    else:
+        exhausted = True
     upper = max(closed_bound, open_bound, best_q)
     theta = np.clip(reduced.posture(best_y), program.lower_rad, program.upper_rad)
     gap = float(np.sqrt(upper) - np.sqrt(best_q))
+    if exhausted and gap > tolerance_mps:
+        logger.warning("stage %d: NOT PROVED: the certified search stopped at its budget "
+                       "(%d boxes) with a gap of %.3g m/s > %.3g m/s; the posture is the best "
+                       "found, not a proved optimum", program.stage, evaluated, gap,
+                       tolerance_mps)
     return StageOptimum(posture_rad=theta, gap_mps=gap, boxes=evaluated)
+
+
+def _taylor_excess(steps: NDArray[np.float64], feasible: NDArray[np.bool_],
+                   gradient: NDArray[np.float64], force_gradient: NDArray[np.float64],
+                   curvatures: NDArray[np.float64],
+                   remainder: RemainderBound) -> NDArray[np.float64]:
+    """max over a box's feasible vertices of g·d + ½B(d), d = vertex − reference, (n,)."""
+    excess = np.einsum("nkd,nd->nk", steps, gradient) \
+        + 0.5 * remainder(steps, force_gradient[:, None, :], curvatures[:, None, :])
+    return np.where(feasible, excess, -np.inf).max(axis=1)
 
 
 def _split(centre: NDArray[np.float64], half: NDArray[np.float64],
