@@ -6,8 +6,15 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import cumulative_trapezoid
 
-from skijump.core.body import LANDMARKS, SegmentParameters, joint_positions
+from skijump.core.body import (
+    LANDMARKS,
+    SegmentParameters,
+    joint_positions,
+    segment_com_positions,
+    system_com,
+)
 from skijump.core.records import FilmPoints, ForceLog, Session
 from skijump.core.settings import Aerodynamics, Athlete, Hill, OptimizeSettings
 from skijump.fit.aero import motion_law_fraction
@@ -53,6 +60,47 @@ def landmarks(posture_rad: np.ndarray, ankle_m: np.ndarray) -> np.ndarray:
     return points
 
 
+GRAVITY_MPS2 = 9.8  # OptimizeSettings' default
+#: Steps of the integration of the vertical motion [s].
+_FINE_S = 1e-5
+
+
+def _law(start_s, duration_s, thetat_deg, time_exponent):
+    return dict(start_s=start_s, duration_s=duration_s, thetat_deg=thetat_deg,
+                time_exponent=time_exponent)
+
+
+def _vertical_motion(time_s, *, start_s, duration_s, thetat_deg, time_exponent,
+                     force_coefficients):
+    """Rise [m] and v2 [m/s] of the centre of mass from take-off start (0 before).
+
+    No air, a level table: ÿ = F(θ)/m − g on the plate, −g after the edge.
+    """
+    law = _law(start_s, duration_s, thetat_deg, time_exponent)
+    t_end = max(float(np.max(time_s)), start_s)
+    fine = np.linspace(start_s, t_end, int(np.ceil((t_end - start_s) / _FINE_S)) + 1)
+    p = posture_at(fine, **law)
+    loaded = fine <= start_s + duration_s
+    force = np.where(loaded, design_matrix(p[:, 1], p[:, 2]) @ np.asarray(force_coefficients),
+                     0.0)
+    v2 = cumulative_trapezoid(force / SEGMENTS.total_mass_kg - GRAVITY_MPS2, fine, initial=0.0)
+    rise = cumulative_trapezoid(v2, fine, initial=0.0)
+    t = np.asarray(time_s)
+    after = t >= start_s
+    return np.where(after, np.interp(t, fine, rise), 0.0), np.where(after, np.interp(t, fine, v2),
+                                                                     0.0)
+
+
+def true_com_velocity(time_s, *, start_s: float = 0.1, duration_s: float = 0.2,
+                      speed_mps: float = 18.0, force_coefficients=TRUE_FORCE,
+                      thetat_deg=THETAT_DEG, time_exponent=TIME_EXPONENT) -> np.ndarray:
+    """The centre of mass's velocity in :func:`make_session`'s jump [m/s], shape ``(n, 2)``."""
+    _, v2 = _vertical_motion(time_s, start_s=start_s, duration_s=duration_s,
+                             thetat_deg=thetat_deg, time_exponent=time_exponent,
+                             force_coefficients=force_coefficients)
+    return np.stack([np.full_like(v2, speed_mps), v2], axis=-1)
+
+
 def make_session(
     *,
     fps: float = 200.0,
@@ -71,18 +119,26 @@ def make_session(
     root: Path = Path("/synthetic/session"),
     **optimize,
 ) -> Session:
-    """A session whose truth is known: cycloidal posture, ankle sliding at constant speed.
+    """A session whose truth is known: cycloidal posture, the forces' motion, no air.
 
     The force plate reads F(θ3, θ4) (``force_coefficients``) while loaded,
     from ``start_s`` to ``start_s + duration_s`` on the film clock, 0 outside.
+    The centre of mass moves as those forces and gravity say (no air, no
+    friction, a level table; ``true_com_velocity``): at ``speed_mps`` along
+    the table and still across it before take-off start, then rising by
+    ÿ = F/m − g. The ankle follows from the posture (it leaves the table
+    surface: the synthetic plate's F is not the force the posture change needs).
     """
     frame = np.arange(first_frame, first_frame + frames)
     time = frame / fps
-    law = dict(start_s=start_s, duration_s=duration_s, thetat_deg=thetat_deg,
-               time_exponent=time_exponent)
+    law = _law(start_s, duration_s, thetat_deg, time_exponent)
     posture = posture_at(time, **law)
-    ankle = np.stack([speed_mps * time, np.full_like(time, 0.1)], axis=-1)
-    points = landmarks(posture, ankle)
+    relative = system_com(segment_com_positions(posture, SEGMENTS), SEGMENTS.mass_kg)
+    still = system_com(segment_com_positions(posture_at(np.array([start_s]), **law), SEGMENTS),
+                       SEGMENTS.mass_kg)[0]
+    rise, _ = _vertical_motion(time, force_coefficients=force_coefficients, **law)
+    com = np.stack([speed_mps * time, 0.1 + rise], axis=-1) + still
+    points = landmarks(posture, com - relative)
     if noise_m:
         points = points + np.random.default_rng(seed).normal(0.0, noise_m, points.shape)
     plate_time = np.arange(time[0] + film_offset_s - 0.05, time[-1] + film_offset_s + 0.05,
@@ -102,7 +158,7 @@ def make_session(
         session_id="synthetic", root=root,
         athlete=Athlete("Synthetic", stature_m=1.70, body_mass_kg=62.0, ski_mass_kg=10.0),
         hill=Hill(), film=film, force=force,
-        aerodynamics=Aerodynamics(frontal_area_m2=np.array([0.08, 0.13, 0.32, 0.04]),
+        aerodynamics=Aerodynamics(frontal_area_m2=np.zeros(4),  # no air
                                   lift_drag_ratio=(0.1,) * settings.stages),
         optimize=settings,
     )

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fit_synthetic import TRUE_FORCE, make_session, posture_at, with_film
+from fit_synthetic import TRUE_FORCE, make_session, posture_at, true_com_velocity, with_film
 
 from skijump.core.body import LANDMARKS
 from skijump.core.records import ForceCoefficients, LiftDragTable
@@ -13,7 +13,6 @@ from skijump.core.settings import Aerodynamics, InertiaSource
 from skijump.errors import ConfigError, FitError
 from skijump.fit import fit_session
 from skijump.fit.force import evaluate_force
-from skijump.fit.kinematics import system_com_from_landmarks
 
 START, END = 0.1, 0.3
 
@@ -46,14 +45,15 @@ def test_angles_events_velocity_and_force_are_recovered(case, request):
     assert np.all(rms_deg < 0.5)
     assert fit.takeoff_start_s == pytest.approx(START, abs=0.5 / session.film.fps)
     assert fit.takeoff_end_s == pytest.approx(END, abs=0.5 / session.film.fps)
-    # The true centre of mass, with the fitted segment parameters, from the true points.
-    clean_points = make_session().film.position_m
-    true_com = system_com_from_landmarks(clean_points, fit.segments)
-    true_v = np.gradient(true_com, 1 / session.film.fps, axis=0)
-    end = np.flatnonzero(w)[-1]
-    # The bar, 0.1 m/s; 0.06 (clean) and 0.075 (noisy) here: the low-pass takes
-    # some of the fast extension at the end of a 0.2 s take-off.
-    assert fit.kinematics.com_velocity_mps[end] == pytest.approx(true_v[end], abs=0.1)
+    # The velocity from the plate's impulse fitted to the film: within 0.01 m/s over the
+    # take-off, 0.03 m/s in flight (the synthetic plate's force steps to 0 between two
+    # samples at the edge: linear interpolation of the log adds up to 0.025 m/s).
+    true_v = true_com_velocity(fit.kinematics.time_s)
+    error = np.abs(fit.kinematics.com_velocity_mps - true_v)
+    assert error[w].max() < 0.01
+    flight = (fit.kinematics.time_s > fit.takeoff_end_s) & (fit.kinematics.time_s < END + 0.1)
+    assert error[flight].max() < 0.03
+    assert "fitted to 60 film frames" in fit.sources["com_velocity_mps"]
     f_true = evaluate_force(ForceCoefficients.from_array(TRUE_FORCE), truth[w, 1], truth[w, 2])
     f_fit = evaluate_force(fit.force_fit.coefficients, fit.kinematics.posture_rad[w, 1],
                            fit.kinematics.posture_rad[w, 2])

@@ -9,7 +9,9 @@ The steps, each a function of its own module:
 4. take-off start and end (force plate or film marks) and the sync;
 5. segment parameters (table by stature, mass and sex; lengths and arm
    offsets from the film; explicit inertias win);
-6. centre of mass per frame and its velocity;
+6. centre of mass per frame and its velocity (over the take-off and the
+   first flight from the plate's impulse fitted to the film,
+   :mod:`skijump.fit.impulse`; elsewhere the low-passed film differentiated);
 7. F(θ3, θ4) from the synced samples;
 8. T, v⁰, θ⁰ at take-off start and K per stage, explicit settings winning.
 """
@@ -37,6 +39,13 @@ from skijump.fit.anthropometry import segment_parameters, table_segments
 from skijump.fit.events import TakeoffEvents, resolve_events
 from skijump.fit.filtering import bridge_gaps, butter_lowpass, min_filter_length, residual_analysis
 from skijump.fit.force import ForceSamples, fit_force
+from skijump.fit.impulse import (
+    FLIGHT_WINDOW_S,
+    air_drag_n,
+    external_acceleration,
+    fit_integration_constants,
+    frontal_area_m2,
+)
 from skijump.fit.kinematics import (
     arm_offsets,
     com_velocity,
@@ -174,16 +183,30 @@ def _segments(session: Session, takeoff_points: NDArray[np.float64],
     return segments, table.name
 
 
+def _at(time_s: float, t: NDArray[np.float64], values: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.array([np.interp(time_s, t, column) for column in values.T])
+
+
+def _initial_posture(session: Session, events: TakeoffEvents, time_s: NDArray[np.float64],
+                     posture: NDArray[np.float64], sources: dict[str, str]
+                     ) -> NDArray[np.float64]:
+    """θ⁰: the session's, else the film at take-off start."""
+    if session.optimize.initial_posture_rad is not None:
+        sources["initial_posture_deg"] = "session.toml"
+        return np.array(session.optimize.initial_posture_rad, dtype=np.float64)
+    sources["initial_posture_deg"] = f"film at take-off start ({events.start_s:.4f} s)"
+    return _at(events.start_s, time_s, posture)
+
+
 def _initial_state(session: Session, events: TakeoffEvents, kinematics: Kinematics,
-                   sources: dict[str, str]) -> tuple[float, NDArray[np.float64],
-                                                     NDArray[np.float64]]:
-    """T, (v1⁰, v2⁰) and θ⁰: explicit settings win, else the film at take-off start."""
-    settings, t = session.optimize, kinematics.time_s
-    at_start = f"film at take-off start ({events.start_s:.4f} s)"
+                   start_velocity: NDArray[np.float64] | None,
+                   sources: dict[str, str]) -> tuple[float, NDArray[np.float64]]:
+    """T and (v1⁰, v2⁰): explicit settings win, else the film at take-off start.
 
-    def at_takeoff_start(values: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.array([np.interp(events.start_s, t, column) for column in values.T])
-
+    ``start_velocity``: the force-integrated trajectory's velocity at take-off
+    start, when there is one (else the column is interpolated there).
+    """
+    settings = session.optimize
     if settings.takeoff_duration_s is not None:
         duration, sources["takeoff_duration_s"] = settings.takeoff_duration_s, "session.toml"
     else:
@@ -194,15 +217,71 @@ def _initial_state(session: Session, events: TakeoffEvents, kinematics: Kinemati
         velocity = np.array(settings.initial_velocity_mps, dtype=np.float64)
         sources["initial_velocity_mps"] = "session.toml"
     else:
-        velocity = at_takeoff_start(kinematics.com_velocity_mps)
-        sources["initial_velocity_mps"] = at_start
-    if settings.initial_posture_rad is not None:
-        posture = np.array(settings.initial_posture_rad, dtype=np.float64)
-        sources["initial_posture_deg"] = "session.toml"
-    else:
-        posture = at_takeoff_start(kinematics.posture_rad)
-        sources["initial_posture_deg"] = at_start
-    return float(duration), velocity, posture
+        velocity = (_at(events.start_s, kinematics.time_s, kinematics.com_velocity_mps)
+                    if start_velocity is None else start_velocity)
+        sources["initial_velocity_mps"] = (f"film at take-off start ({events.start_s:.4f} s): "
+                                           f"{sources['com_velocity_mps']}")
+    return float(duration), velocity
+
+
+def _stage_lift_drag(time_s: NDArray[np.float64], events: TakeoffEvents,
+                     lift_drag: NDArray[np.float64]) -> NDArray[np.float64]:
+    """K at each instant: its stage's during take-off, the first before, the last after."""
+    fraction = (time_s - events.start_s) / (events.end_s - events.start_s)
+    stage = np.clip(np.floor(fraction * lift_drag.size).astype(int), 0, lift_drag.size - 1)
+    return lift_drag[stage]
+
+
+def _com_velocity(session: Session, events: TakeoffEvents, posture: NDArray[np.float64],
+                  raw_com: NDArray[np.float64], filtered_com: NDArray[np.float64],
+                  lift_drag: NDArray[np.float64]
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, str]:
+    """The centre of mass's velocity per frame (see :mod:`skijump.fit.impulse`).
+
+    From take-off start to :data:`~skijump.fit.impulse.FLIGHT_WINDOW_S` after
+    its end: the forces' trajectory fitted to the unfiltered film; elsewhere
+    (and when the force log does not cover the take-off), the low-passed
+    film differentiated. Returns the velocity per frame, the velocity at
+    take-off start (``None`` without the forces) and where they came from.
+    """
+    film, force, settings = session.film, session.force, session.optimize
+    differentiated = com_velocity(filtered_com, film.fps)
+    fallback = "the low-passed film differentiated"
+    grid_end = min(events.end_s + FLIGHT_WINDOW_S, float(film.time_s[-1]))
+    step = min(1.0 / force.rate_hz, 0.2 / film.fps)
+    grid = np.linspace(events.start_s, grid_end,
+                       int(np.ceil((grid_end - events.start_s) / step)) + 1)
+    ok = force.valid & np.isfinite(force.normal_n)
+    normal = np.interp(grid + events.film_offset_s, force.time_s[ok], force.normal_n[ok],
+                       left=np.nan, right=np.nan)
+    on_table = grid <= events.end_s
+    if ok.sum() < 2 or np.isnan(normal[on_table]).any():
+        logger.info("the force log does not cover the take-off: centre-of-mass velocity by "
+                    "differentiation")
+        return differentiated, None, f"{fallback} (the force log does not cover the take-off)"
+    normal = np.where(np.isnan(normal), 0.0, normal)  # the log ended in flight
+    posture_on_grid = np.stack([np.interp(grid, film.time_s, column) for column in posture.T],
+                               axis=-1)
+    v1 = np.interp(grid, film.time_s, differentiated[:, 0])
+    drag = air_drag_n(frontal_area_m2(posture_on_grid, session.aerodynamics.frontal_area_m2), v1,
+                      air_density_kgpm3=settings.air_density_kgpm3)
+    acceleration = external_acceleration(
+        normal, drag, _stage_lift_drag(grid, events, lift_drag),
+        mass_kg=session.athlete.total_mass_kg, friction_coefficient=settings.friction_coefficient,
+        gravity_mps2=settings.gravity_mps2,
+        table_inclination_rad=session.hill.table_inclination_rad)
+    try:
+        fitted = fit_integration_constants(film.time_s, raw_com, grid, acceleration)
+    except ValueError as error:
+        return differentiated, None, f"{fallback} ({error})"
+    velocity = differentiated.copy()
+    velocity[fitted.frames] = fitted.velocity_mps
+    residual_mm = ", ".join(f"{1000 * r:.1f}" for r in fitted.residual_rms_m)
+    source = (f"take-off start to {grid_end - events.end_s:.3f} s after its end: the plate's "
+              f"force with (3.3)/(3.4)'s friction, drag and lift, integrated and fitted to "
+              f"{fitted.frames.size} film frames (residual RMS {residual_mm} mm); elsewhere "
+              f"{fallback}")
+    return velocity, fitted.start_velocity_mps, source
 
 
 def fit_session(session: Session, /) -> FitResult:
@@ -247,8 +326,12 @@ def fit_session(session: Session, /) -> FitResult:
                        f"{events.end_s:.4f} s", file=film.source, location="take-off window")
 
     segments, inertia_table = _segments(session, points[window], sources)
+    theta0 = _initial_posture(session, events, film.time_s, posture, sources)
+    sources["final_posture_deg"] = "session.toml (or its default)"
+    lift_drag, sources["lift_drag_ratio"] = _lift_drag(session, theta0)
     com = system_com_from_landmarks(points, segments)
-    velocity = com_velocity(com, fps)
+    velocity, start_velocity, sources["com_velocity_mps"] = _com_velocity(
+        session, events, posture, system_com_from_landmarks(filled, segments), com, lift_drag)
     force_on_film = resample_to_film(session.force.time_s, session.force.normal_n,
                                      session.force.valid, film.time_s + events.film_offset_s,
                                      frame_s=1.0 / fps)
@@ -264,10 +347,7 @@ def fit_session(session: Session, /) -> FitResult:
         report = dataclasses.replace(report, warnings=(*report.warnings, extrapolated))
     sources["force_coefficients"] = (f"{report.method} fit to {len(samples)} synced film/force "
                                      f"samples")
-
-    duration, v0, theta0 = _initial_state(session, events, kinematics, sources)
-    sources["final_posture_deg"] = "session.toml (or its default)"
-    lift_drag, sources["lift_drag_ratio"] = _lift_drag(session, theta0)
+    duration, v0 = _initial_state(session, events, kinematics, start_velocity, sources)
 
     problem = TakeoffProblem(
         total_mass_kg=session.athlete.total_mass_kg,
