@@ -10,14 +10,14 @@ Method
    constraint exactly.
 2. *Bound.* A sub-box Y of the reduced box, cut by the slab, is a 3-D
    polytope whose vertices lie among the box's 8 corners and the 24
-   crossings of its edges with the slab's planes. M bounds |∂²v²/∂θ_i∂θ_j|
-   over every θ a reduced box reaches (:func:`hessian_bound`), and Taylor's
-   theorem gives two upper bounds on v² over the polytope: about the box
-   centre, and about the polytope's best vertex, where the bound is convex
-   in the barycentric weights and so maximal at a vertex
-   (:func:`solve_certified`). The second proves an optimum at a vertex (the
-   usual case: F pushes angles to the ends of their boxes) on coarse boxes;
-   the first takes over near an optimum inside a face or edge.
+   crossings of its edges with the slab's planes. Taylor's theorem with the
+   remainder bound B of :class:`RemainderBound`, convex in the step, gives
+   two upper bounds on v² over the polytope, each the largest of a convex
+   function over its vertices: about the box centre, and about the
+   polytope's best vertex (:func:`solve_certified`). The second proves an
+   optimum at a vertex (the usual case: F pushes angles to the ends of their
+   boxes) on coarse boxes, often the whole stage box at once; the first takes
+   over near an optimum inside a face or edge.
 3. *Branch.* Boxes whose bound is below the best feasible value found plus
    the tolerance are discarded; the rest are split, all together, level by
    level (numpy over the boxes of a level). The best value is the exact v²
@@ -27,8 +27,10 @@ Method
 
 The proof is the bound: when no box is left, every discarded box's bound,
 and hence the global maximum, is within ``tolerance_mps`` of the returned
-speed. The gap is reported per stage. Bounds are exact mathematics evaluated
-in double precision; rounding (~1e-13 m/s) is far below the tolerance.
+speed. The gap is reported per stage; a stage whose search runs out of its
+box budget first keeps the gap it reached and is logged as not proved.
+Bounds are exact mathematics evaluated in double precision; rounding
+(~1e-13 m/s) is far below the tolerance.
 """
 
 from __future__ import annotations
@@ -51,9 +53,8 @@ logger = logging.getLogger(__name__)
 #: Proved optimality target per stage [m/s] (the issue's bar: 1e-6).
 DEFAULT_TOLERANCE_MPS = 1e-6
 _MAX_LEVELS = 60
-_MAX_BOXES = 200_000
-_FIRST_PIECES = 3  # the whole box is cut into this many along each long axis first,
-_PIECES = 2  # and every open box into this many per level (measured: bench/README.md)
+_MAX_BOXES = 200_000  # open boxes one level may split into
+_PIECES = 2  # every open box is cut into this many along each long axis per level
 
 # Corner sign patterns of a 3-D box, and its 12 edges as (varying axis, fixed signs).
 _CORNERS = np.array(list(product((-1.0, 1.0), repeat=3)))
@@ -63,6 +64,18 @@ _EDGE_FIXED = np.array([
     [*pair[:axis], 0.0, *pair[axis:]]
     for axis in range(3) for pair in product((-1.0, 1.0), repeat=2)
 ])
+_VERTICES = 32  # 8 corners + 12 edges × 2 planes
+# The angles kept when θ_k is eliminated, and y → θ for them (row k filled in per stage).
+_FREE = tuple(np.array([i for i in range(4) if i != k]) for k in range(4))
+_SELECT = tuple(np.eye(4)[:, free] for free in _FREE)
+
+
+@functools.lru_cache(maxsize=64)
+def _force_hessian(a: float, c: float, f: float) -> NDArray[np.float64]:
+    """∇²F of Eq. (3.6) in (θ3, θ4) [N/rad²]: [[2a, f], [f, 2c]] (read only)."""
+    hessian = np.array([[2 * a, f], [f, 2 * c]])
+    hessian.setflags(write=False)
+    return hessian
 
 
 @dataclass(frozen=True)
@@ -79,6 +92,32 @@ class StageOptimum:
     boxes: int
 
 
+def split_definite(matrix: NDArray[np.float64]) -> tuple[NDArray[np.float64],
+                                                         NDArray[np.float64]]:
+    """(P, N), both positive semidefinite, with P − N = ``matrix`` (symmetric 2×2).
+
+    By the eigenvalues λ₊ ≥ λ₋ of [[p, r], [r, q]]: λ = (p+q)/2 ± √(((p−q)/2)² + r²);
+    P = λ₊⁺ E₊ and N = λ₋⁻ E₋ with the spectral projectors
+    E₊ = (M − λ₋I)/(λ₊ − λ₋), E₋ = I − E₊ (x⁺ = max(x, 0), x⁻ = max(−x, 0)).
+    """
+    p, r, q = float(matrix[0, 0]), float(matrix[0, 1]), float(matrix[1, 1])
+    mean, radius = 0.5 * (p + q), float(np.hypot(0.5 * (p - q), r))
+    high, low = mean + radius, mean - radius
+    if low >= 0:
+        return matrix.copy(), np.zeros((2, 2))
+    if high <= 0:
+        return np.zeros((2, 2)), -matrix
+    projector = (matrix - low * np.eye(2)) / (high - low)
+    return high * projector, -low * (np.eye(2) - projector)
+
+
+@functools.lru_cache(maxsize=64)
+def _split_force_hessian(a: float, c: float, f: float) -> tuple[NDArray[np.float64],
+                                                                NDArray[np.float64]]:
+    """:func:`split_definite` of F's Hessian; one force serves every stage."""
+    return split_definite(_force_hessian(a, c, f))
+
+
 @dataclass(frozen=True)
 class RemainderBound:
     """B(d) ≥ dᵀ∇²v²(ξ)d for every ξ of a box and every step d that stays in it.
@@ -93,12 +132,13 @@ class RemainderBound:
     k_A = α2u2 − α1u1, s = β2u2 − β1u1, and with ξ = r + τd on the step from
     r (τ ∈ [0, 1]), ∇F(ξ)·d = g_F·d + τ dᵀHd exactly (g_F = ∇F(r)), so
 
-    - |∇u_i·d| ≤ |α_i| Σ_m S_m |P_m·d| + |β_i| (|g_F·d| + dᵀ|H|d) =: e_i(d);
+    - |∇u_i·d| ≤ |α_i| Σ_m S_m |P_m·d| + |β_i| (|g_F·d| + dᵀH₊d + dᵀH₋d) =: e_i(d);
     - |dᵀ∇²A_r d| ≤ Σ_m S_m (P_m·d)²;
-    - s dᵀHd ≤ s⁺ dᵀH₊d + s⁻ dᵀ(−H₋)d, H = H₊ + H₋ split by the signs of its
-      eigenvalues, |H| = H₊ − H₋, s⁺ = max(s, 0), s⁻ = max(−s, 0) over the box;
+    - s dᵀHd ≤ s⁺ dᵀH₊d + s⁻ dᵀH₋d, with H = H₊ − H₋ split into two positive
+      semidefinite parts (:func:`split_definite`), s⁺ = max(s, 0) and
+      s⁻ = max(−s, 0) over the box;
 
-    B(d) = 2e1² + 2e2² + 2 max|k_A| Σ_m S_m (P_m·d)² + 2(s⁺ dᵀH₊d − s⁻ dᵀH₋d).
+    B(d) = 2e1² + 2e2² + 2 max|k_A| Σ_m S_m (P_m·d)² + 2(s⁺ dᵀH₊d + s⁻ dᵀH₋d).
     Each term is convex in d, so g·d + ½B(d) over a polytope peaks at a vertex.
     F's curvature enters only through H's own quadratic form, so a force that
     is flat along a direction (a fit from samples along one path) costs
@@ -108,9 +148,9 @@ class RemainderBound:
     force at the optimum.
 
     Attributes: ``drag_factor`` .. ``normal_offset`` α1, β1, c1, α2, β2, c2 of
-    the stage; ``phase_matrix`` P (4, 3); ``area_weights`` S (4,) [m²];
-    ``force_hessian`` H, ``force_hessian_pos`` H₊ and ``force_hessian_neg``
-    −H₋ (PSD) (3, 3) [N per unit y²].
+    the stage (:class:`~skijump.optimize.stage.StageProgram`); ``phase_matrix``
+    P (4, 3); ``area_weights`` S (4,) [m²]; ``force_hessian_pos`` H₊ and
+    ``force_hessian_neg`` H₋, (3, 3), positive semidefinite [N per unit y²].
     """
 
     drag_factor: float
@@ -121,7 +161,6 @@ class RemainderBound:
     normal_offset: float
     phase_matrix: NDArray[np.float64]
     area_weights: NDArray[np.float64]
-    force_hessian: NDArray[np.float64]
     force_hessian_pos: NDArray[np.float64]
     force_hessian_neg: NDArray[np.float64]
 
@@ -130,10 +169,8 @@ class RemainderBound:
                      to_posture: NDArray[np.float64]) -> RemainderBound:
         """B for NP(j) in coordinates y with θ = ``to_posture`` y + const."""
         f = program.force
+        pos, neg = _split_force_hessian(f.a, f.c, f.f)
         force_jacobian = to_posture[1:3]  # θ3, θ4 against y
-        hessian = force_jacobian.T @ np.array([[2 * f.a, f.f], [f.f, 2 * f.c]]) \
-            @ force_jacobian
-        eigenvalues, vectors = np.linalg.eigh(hessian)
         return cls(
             drag_factor=program.drag_factor,
             friction_factor=program.friction_factor,
@@ -143,9 +180,8 @@ class RemainderBound:
             normal_offset=program.normal_offset,
             phase_matrix=SEGMENT_DIRECTION_MATRIX @ to_posture,
             area_weights=np.abs(program.frontal_area_m2),
-            force_hessian=hessian,
-            force_hessian_pos=(vectors * np.maximum(eigenvalues, 0.0)) @ vectors.T,
-            force_hessian_neg=(vectors * np.maximum(-eigenvalues, 0.0)) @ vectors.T,
+            force_hessian_pos=force_jacobian.T @ pos @ force_jacobian,
+            force_hessian_neg=force_jacobian.T @ neg @ force_jacobian,
         )
 
     def force_range(self, force_centre: NDArray[np.float64],
@@ -154,28 +190,38 @@ class RemainderBound:
                                                         NDArray[np.float64]]:
         """Bounds on F over boxes c ± h from F(c) (n,) and ∇F(c) (n, 3) [N].
 
-        F(c + d) = F(c) + ∇F(c)·d + ½dᵀHd exactly, and over |d| ≤ h,
-        ½dᵀH₊d ≤ ½ hᵀ|H₊|h (likewise H₋).
+        F(c + d) = F(c) + ∇F(c)·d + ½dᵀ(H₊ − H₋)d exactly, and over |d| ≤ h,
+        0 ≤ ½dᵀH₊d ≤ ½ hᵀ|H₊|h (likewise H₋).
         """
         linear = np.abs(force_gradient_centre) @ half
-        up = 0.5 * half @ np.abs(self.force_hessian_pos) @ half
-        down = 0.5 * half @ np.abs(self.force_hessian_neg) @ half
-        return force_centre - linear - down, force_centre + linear + up
+        return (force_centre - linear - 0.5 * half @ np.abs(self.force_hessian_neg) @ half,
+                force_centre + linear + 0.5 * half @ np.abs(self.force_hessian_pos) @ half)
 
-    def curvatures(self, force_lo: NDArray[np.float64], force_hi: NDArray[np.float64]
-                   ) -> NDArray[np.float64]:
-        """(max|k_A|, s⁺, s⁻) per box (n, 3) from F's range; A_r within ±ΣS (3.5)."""
-        area_max = float(self.area_weights.sum())
-        k_area, k_force = [], []
-        for area in (-area_max, area_max):  # k_A and s are affine in (A_r, F): corners
-            for force in (force_lo, force_hi):
-                u1 = self.along_offset - self.drag_factor * area - self.friction_factor * force
-                u2 = self.normal_offset + self.lift_factor * area + self.force_factor * force
-                k_area.append(self.lift_factor * u2 - self.drag_factor * u1)
-                k_force.append(self.force_factor * u2 - self.friction_factor * u1)
-        k_area, k_force = np.array(k_area), np.array(k_force)
-        return np.stack([np.abs(k_area).max(axis=0), np.maximum(k_force.max(axis=0), 0.0),
-                         np.maximum(-k_force.min(axis=0), 0.0)], axis=-1)
+    def curvatures(self, force_lo: NDArray[np.float64],
+                   force_hi: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(max|k_A|, s⁺, s⁻) per box, shape (n, 3), from F's range; |A_r| ≤ ΣS (3.5).
+
+        k_A = α2u2 − α1u1 and s = β2u2 − β1u1 are affine in (A_r, F):
+        k_A = α2c2 − α1c1 + (α1² + α2²)A_r + (α1β1 + α2β2)F and
+        s = β2c2 − β1c1 + (α1β1 + α2β2)A_r + (β1² + β2²)F, so each ranges over
+        its value at the middle of the (A_r, F) rectangle ± the slopes times
+        its half-sides.
+        """
+        a1, b1, a2, b2 = self.drag_factor, self.friction_factor, self.lift_factor, \
+            self.force_factor
+        area_half = float(self.area_weights.sum())
+        force_mid, force_half = 0.5 * (force_hi + force_lo), 0.5 * (force_hi - force_lo)
+        cross = a1 * b1 + a2 * b2
+        k_mid = a2 * self.normal_offset - a1 * self.along_offset + cross * force_mid
+        k_half = (a1 * a1 + a2 * a2) * area_half + abs(cross) * force_half
+        s_mid = b2 * self.normal_offset - b1 * self.along_offset + (b1 * b1 + b2 * b2) \
+            * force_mid
+        s_half = abs(cross) * area_half + (b1 * b1 + b2 * b2) * force_half
+        out = np.empty(force_mid.shape + (3,))
+        out[..., 0] = np.abs(k_mid) + k_half
+        out[..., 1] = np.maximum(s_mid + s_half, 0.0)
+        out[..., 2] = np.maximum(s_half - s_mid, 0.0)
+        return out
 
     def __call__(self, step: NDArray[np.float64], force_gradient: NDArray[np.float64],
                  curvatures: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -184,9 +230,9 @@ class RemainderBound:
         phase_step = step @ self.phase_matrix.T
         area_first = np.abs(phase_step) @ self.area_weights
         area_second = (phase_step * phase_step) @ self.area_weights
-        h_pos = np.einsum("...i,ij,...j->...", step, self.force_hessian_pos, step)
-        h_neg = np.einsum("...i,ij,...j->...", step, self.force_hessian_neg, step)
-        force_first = np.abs(np.einsum("...i,...i->...", step, force_gradient)) + h_pos + h_neg
+        h_pos = ((step @ self.force_hessian_pos) * step).sum(axis=-1)
+        h_neg = ((step @ self.force_hessian_neg) * step).sum(axis=-1)
+        force_first = np.abs((step * force_gradient).sum(axis=-1)) + h_pos + h_neg
         e1 = abs(self.drag_factor) * area_first + abs(self.friction_factor) * force_first
         e2 = abs(self.lift_factor) * area_first + abs(self.force_factor) * force_first
         return 2.0 * (e1 * e1 + e2 * e2 + curvatures[..., 0] * area_second
@@ -199,30 +245,35 @@ class _Reduced:
     def __init__(self, program: StageProgram) -> None:
         w = program.momentum_coefficients
         self.program = program
-        self.k = int(np.argmax(np.abs(w)))
-        self.free = np.array([i for i in range(4) if i != self.k])
-        self.a = -w[self.free] / w[self.k]
-        theta_prev = program.previous_posture_rad
-        self.lower = program.lower_rad[self.free]
-        self.upper = program.upper_rad[self.free]
-        self.to_posture = np.zeros((4, 3))
-        self.to_posture[self.free, np.arange(3)] = 1.0
-        self.to_posture[self.k] = self.a
+        k = self.k = int(np.argmax(np.abs(w)))
+        free = self.free = _FREE[k]
+        a = self.a = -w[free] / w[k]
+        self.lower, self.upper = program.lower_rad[free], program.upper_rad[free]
+        self.to_posture = _SELECT[k].copy()
+        self.to_posture[k] = a
+        k_offset = float(program.previous_posture_rad[k] - a @ program.previous_posture_rad[free])
         self.posture_offset = np.zeros(4)
-        self.posture_offset[self.k] = theta_prev[self.k] - self.a @ theta_prev[self.free]
-        k_offset = self.posture_offset[self.k]
-        self.slab = (program.lower_rad[self.k] - k_offset, program.upper_rad[self.k] - k_offset)
-        # φ2..φ5 of Eq. (3.5) and θ3, θ4 of Eq. (3.6), affine in y.
-        self.phase_matrix = SEGMENT_DIRECTION_MATRIX @ self.to_posture
-        self.phase_offset = (SEGMENT_DIRECTION_MATRIX @ self.posture_offset
-                             + SEGMENT_DIRECTION_OFFSET)
-        self.area_weights = program.frontal_area_m2
-        self._planes = np.array(self.slab)
-        self._slab_tol = 1e-12 * (abs(self.slab[0]) + abs(self.slab[1]) + 1.0)
-        edge_slope = self.a[_EDGE_AXIS]
+        self.posture_offset[k] = k_offset
+        low, high = float(program.lower_rad[k]) - k_offset, float(program.upper_rad[k]) - k_offset
+        self._planes = np.array([low, high])
+        self._slab_tol = 1e-12 * (abs(low) + abs(high) + 1.0)
+        edge_slope = a[_EDGE_AXIS]
         self._edge_crosses = edge_slope != 0  # an edge parallel to the slab has no crossing
-        self._inverse_edge_slope = np.where(self._edge_crosses, 1.0 / np.where(
-            self._edge_crosses, edge_slope, 1.0), 0.0)
+        self._inverse_edge_slope = np.divide(1.0, edge_slope, out=np.zeros(12),
+                                             where=self._edge_crosses)
+        # φ2..φ5 of Eq. (3.5) affine in y; F of Eq. (3.6) a quadratic ½yᵀHy + l·y + F0 in y.
+        phase_matrix = SEGMENT_DIRECTION_MATRIX @ self.to_posture
+        self.phase_matrix_t = phase_matrix.T
+        self.phase_offset = SEGMENT_DIRECTION_MATRIX[:, k] * k_offset + SEGMENT_DIRECTION_OFFSET
+        self.area_weights = program.frontal_area_m2
+        self.area_phase = self.area_weights[:, None] * phase_matrix
+        f = program.force
+        t3, t4 = float(self.posture_offset[1]), float(self.posture_offset[2])  # θ3, θ4 at y = 0
+        jacobian = self.to_posture[1:3]
+        self.force_hessian = jacobian.T @ _force_hessian(f.a, f.c, f.f) @ jacobian
+        self.force_linear = jacobian.T @ np.array([2 * f.a * t3 + f.b + f.f * t4,
+                                                   2 * f.c * t4 + f.e + f.f * t3])
+        self.force_constant = (f.a * t3 + f.b) * t3 + (f.c * t4 + f.e) * t4 + f.f * t3 * t4 + f.h
 
     def posture(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
         return y @ self.to_posture.T + self.posture_offset
@@ -231,35 +282,22 @@ class _Reduced:
         """B of :class:`RemainderBound` in the reduced coordinates y."""
         return RemainderBound.from_program(self.program, self.to_posture)
 
-    def _factors(self, y: NDArray[np.float64]):
-        p, f = self.program, self.program.force
-        phase = y @ self.phase_matrix.T + self.phase_offset
-        area = np.sin(phase) @ self.area_weights
-        t3 = y @ self.to_posture[1] + self.posture_offset[1]
-        t4 = y @ self.to_posture[2] + self.posture_offset[2]
-        force = (f.a * t3 + f.b) * t3 + (f.c * t4 + f.e) * t4 + f.f * t3 * t4 + f.h
-        u1 = p.along_offset - p.drag_factor * area - p.friction_factor * force
-        u2 = p.normal_offset + p.lift_factor * area + p.force_factor * force
-        return phase, t3, t4, u1, u2, force
-
-    def value(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
-        """v² at reduced points y [m²/s²]."""
-        _, _, _, u1, u2, _ = self._factors(y)
-        return u1 * u1 + u2 * u2
-
-    def value_and_gradients(self, y: NDArray[np.float64]) -> tuple[
+    def evaluate(self, y: NDArray[np.float64]) -> tuple[
             NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
             NDArray[np.float64]]:
-        """v², ∂v²/∂y, F and ∂F/∂y at reduced points y."""
-        p, f = self.program, self.program.force
-        phase, t3, t4, u1, u2, force = self._factors(y)
-        d_area = (np.cos(phase) * self.area_weights) @ self.phase_matrix
-        d_force = (2 * f.a * t3 + f.b + f.f * t4)[..., None] * self.to_posture[1] \
-            + (2 * f.c * t4 + f.e + f.f * t3)[..., None] * self.to_posture[2]
+        """v² [m²/s²], ∂v²/∂y, F [N] and ∂F/∂y at reduced points y (..., 3)."""
+        p = self.program
+        phase = y @ self.phase_matrix_t + self.phase_offset
+        area = np.sin(phase) @ self.area_weights
+        d_area = np.cos(phase) @ self.area_phase
+        d_force = y @ self.force_hessian + self.force_linear
+        force = 0.5 * ((d_force + self.force_linear) * y).sum(axis=-1) + self.force_constant
+        u1 = p.along_offset - p.drag_factor * area - p.friction_factor * force
+        u2 = p.normal_offset + p.lift_factor * area + p.force_factor * force
         k_area = 2.0 * (p.lift_factor * u2 - p.drag_factor * u1)
         k_force = 2.0 * (p.force_factor * u2 - p.friction_factor * u1)
-        return (u1 * u1 + u2 * u2, k_area[..., None] * d_area + k_force[..., None] * d_force,
-                force, d_force)
+        gradient = k_area[..., None] * d_area + k_force[..., None] * d_force
+        return u1 * u1 + u2 * u2, gradient, force, d_force
 
     def vertices(self, centre: NDArray[np.float64],
                  half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
@@ -277,13 +315,13 @@ class _Reduced:
         step = (self._planes[None, :, None] - at_centre[:, None, None]
                 - (edges_fixed @ self.a)[None, None, :]) * self._inverse_edge_slope
         on_edge = self._edge_crosses & (np.abs(step) <= limit * (1 + 1e-12))
-        deltas = np.empty((n, 32, 3))
+        deltas = np.empty((n, _VERTICES, 3))
         deltas[:, :8] = corners
         crossings = deltas[:, 8:].reshape(n, 2, 12, 3)
         crossings[:] = edges_fixed
         crossings[:, :, _EDGE_ROWS, _EDGE_AXIS] = np.minimum(np.maximum(step, -limit), limit)
         corner_slab = at_centre[:, None] + corners @ self.a
-        feasible = np.empty((n, 32), dtype=bool)
+        feasible = np.empty((n, _VERTICES), dtype=bool)
         feasible[:, :8] = (corner_slab >= self._planes[0] - self._slab_tol) & (
             corner_slab <= self._planes[1] + self._slab_tol)
         feasible[:, 8:] = on_edge.reshape(n, 24)
@@ -299,13 +337,13 @@ def solve_certified(program: StageProgram, *,
     upper bounds on v², both from Taylor's theorem with the remainder bound
     B of :class:`RemainderBound` (convex in the step):
 
-    - about the centre c: v²(c) + max_V [g_c·(v − c) + ½B(v − c)];
-    - about the best vertex p: v²(p) + max(0, max_V [g_p·(v − p) + ½B(v − p)]).
+    - about the best vertex p: v²(p) + max(0, max_V [g_p·(v − p) + ½B(v − p)]);
+    - about the centre c: v²(c) + max_V [g_c·(v − c) + ½B(v − c)].
 
     A convex function of the step peaks over the polytope at one of its
-    vertices, so each is a bound over the whole polytope. The second proves
+    vertices, so each is a bound over the whole polytope. The first proves
     a vertex optimum (the common case: F pushes to a box end) on a coarse
-    box; the first takes over near an optimum inside a face or edge.
+    box; the second takes over near an optimum inside a face or edge.
 
     Parameters
     ----------
@@ -329,54 +367,46 @@ def solve_certified(program: StageProgram, *,
     best_q, best_y = -np.inf, program.previous_posture_rad[reduced.free].copy()
     centre = ((reduced.lower + reduced.upper) / 2.0)[None, :]
     half = (reduced.upper - reduced.lower) / 2.0
-    if half.max() > 0:  # the whole box is hardly ever proved at once: start one level down
-        centre, half = _split(centre, half, _FIRST_PIECES)
-    closed_bound, open_bound, evaluated, exhausted = -np.inf, -np.inf, 0, False
+    closed_bound, open_bound, evaluated, exhausted = -np.inf, -np.inf, 0, True
     for _level in range(_MAX_LEVELS):
         deltas, feasible = reduced.vertices(centre, half)
         rows = np.flatnonzero(feasible.any(axis=1))
         if rows.size == 0:
-            open_bound = -np.inf
+            open_bound, exhausted = -np.inf, False
             break
         centre, deltas, feasible = centre[rows], deltas[rows], feasible[rows]
         n, evaluated = centre.shape[0], evaluated + centre.shape[0]
-        points = centre[:, None, :] + deltas
-        vertex_q = np.full(feasible.shape, -np.inf)
-        vertex_q[feasible] = reduced.value(points[feasible])
-        top = np.argmax(vertex_q, axis=1)
-        index = np.arange(n)
-        top_q, top_y = vertex_q[index, top], points[index, top]
+        # v², gradients and F at every candidate vertex and, last, every centre
+        points = np.concatenate([(centre[:, None, :] + deltas).reshape(-1, 3), centre])
+        q, g, force, force_g = reduced.evaluate(points)
+        vertex_q = np.where(feasible, q[:-n].reshape(n, _VERTICES), -np.inf)
+        top = np.arange(n) * _VERTICES + np.argmax(vertex_q, axis=1)
+        top_q = q[top]
         i = int(np.argmax(top_q))
         if top_q[i] > best_q:
-            best_q, best_y = float(top_q[i]), top_y[i].copy()
+            best_q, best_y = float(top_q[i]), points[top[i]].copy()
         tolerance_q = tolerance_mps * np.sqrt(max(best_q, 0.0))  # half of 2v·tol: a margin
-        # curvature of each box from F's range over it, about the box centre
-        centre_q, centre_g, centre_f, centre_gf = reduced.value_and_gradients(centre)
-        curvatures = remainder.curvatures(*remainder.force_range(centre_f, centre_gf, half))
-        # bound about the best vertex
-        _, top_g, _, top_gf = reduced.value_and_gradients(top_y)
-        bound = top_q + np.maximum(_taylor_excess(points - top_y[:, None, :], feasible, top_g,
-                                                  top_gf, curvatures, remainder), 0.0)
-        # bound about the centre, where the first does not prune
-        open_ = np.flatnonzero(bound > best_q + tolerance_q)
-        if open_.size:
-            bound[open_] = np.minimum(bound[open_], centre_q[open_] + _taylor_excess(
-                deltas[open_], feasible[open_], centre_g[open_], centre_gf[open_],
-                curvatures[open_], remainder))
+        curvatures = remainder.curvatures(*remainder.force_range(force[-n:], force_g[-n:],
+                                                                 half))
+        # both bounds at once: about each box's best vertex (rows :n) and its centre (n:)
+        reference = np.concatenate([top, n * _VERTICES + np.arange(n)])
+        vertex_points = points[:-n].reshape(n, _VERTICES, 3)
+        steps = np.concatenate([vertex_points, vertex_points]) - points[reference][:, None, :]
+        excess = _taylor_excess(steps, np.concatenate([feasible, feasible]), g[reference],
+                                force_g[reference], np.concatenate([curvatures, curvatures]),
+                                remainder)
+        bound = np.minimum(top_q + np.maximum(excess[:n], 0.0), q[-n:] + excess[n:])
         keep = bound > best_q + tolerance_q
         if not np.all(keep):
             closed_bound = max(closed_bound, float(bound[~keep].max()))
         if not np.any(keep):
-            open_bound = -np.inf
+            open_bound, exhausted = -np.inf, False
             break
         open_bound = float(bound[keep].max())
         centre = centre[keep]
         if centre.shape[0] * _PIECES**3 > box_budget:
-            exhausted = True
             break
         centre, half = _split(centre, half, _PIECES)
-    else:
-        exhausted = True
     upper = max(closed_bound, open_bound, best_q)
     theta = np.clip(reduced.posture(best_y), program.lower_rad, program.upper_rad)
     gap = float(np.sqrt(upper) - np.sqrt(best_q))
@@ -393,7 +423,7 @@ def _taylor_excess(steps: NDArray[np.float64], feasible: NDArray[np.bool_],
                    curvatures: NDArray[np.float64],
                    remainder: RemainderBound) -> NDArray[np.float64]:
     """max over a box's feasible vertices of g·d + ½B(d), d = vertex − reference, (n,)."""
-    excess = np.einsum("nkd,nd->nk", steps, gradient) \
+    excess = (steps * gradient[:, None, :]).sum(axis=-1) \
         + 0.5 * remainder(steps, force_gradient[:, None, :], curvatures[:, None, :])
     return np.where(feasible, excess, -np.inf).max(axis=1)
 
