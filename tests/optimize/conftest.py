@@ -10,6 +10,8 @@ import pytest
 
 from skijump.core.records import ForceCoefficients, TakeoffProblem
 from skijump.ingest import read_problem
+from skijump.optimize.solve import MOMENTUM_MODELS
+from skijump.optimize.stage import StageProgram
 
 REPO = Path(__file__).resolve().parents[2]
 PAPER_PROBLEM = REPO / "sample_data" / "paper-example" / "problem.toml"
@@ -41,3 +43,34 @@ def perturbed(problem: TakeoffProblem, seed: int) -> TakeoffProblem:
         friction_coefficient=float(rng.uniform(0, 0.05)),
         total_mass_kg=float(scale(problem.total_mass_kg, 0.1)),
     )
+
+
+def stage_programs(problem, solution):
+    """NP(1..n) as met along ``solution`` (each from the previous row)."""
+    momentum = MOMENTUM_MODELS[problem.angular_momentum]
+    return [StageProgram.from_problem(problem, j, solution.posture_rad[j - 1],
+                                      solution.velocity_mps[j - 1],
+                                      momentum(problem, solution.posture_rad[j - 1]))
+            for j in range(1, problem.stages + 1)]
+
+
+def exhaustive_best(program, points_per_axis=(48, 48, 24)):
+    """Best speed over a fine grid of three angles, the fourth solved from the constraint.
+
+    The solved angle is the one whose box the constraint sweeps most
+    (largest |w_k|·range_k), so that most grid points stay in its box; the
+    grid is over the other three in order. Every point it keeps meets the
+    constraint exactly and lies in the box, so the proved global optimum can
+    be no worse than any of them.
+    """
+    w, prev = program.momentum_coefficients, program.previous_posture_rad
+    lower, upper = program.lower_rad, program.upper_rad
+    k = int(np.argmax(np.abs(w) * (upper - lower)))
+    free = [i for i in range(4) if i != k]
+    axes = [np.linspace(lower[i], upper[i], n) for i, n in zip(free, points_per_axis, strict=True)]
+    theta = np.empty((int(np.prod(points_per_axis)), 4))
+    for i, grid in zip(free, np.meshgrid(*axes, indexing="ij"), strict=True):
+        theta[:, i] = grid.ravel()
+    theta[:, k] = prev[k] - (theta[:, free] - prev[free]) @ w[free] / w[k]
+    theta = theta[(theta[:, k] >= lower[k]) & (theta[:, k] <= upper[k])]
+    return float(np.sqrt(program.speed_squared(theta)).max()) if theta.size else -np.inf

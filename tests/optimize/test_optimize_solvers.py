@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import perturbed
+from conftest import exhaustive_best, perturbed, stage_programs
 
 from skijump.core.settings import MomentumModel, SolverMethod, StageBox
 from skijump.errors import OptimizeError
@@ -15,32 +15,6 @@ from skijump.optimize.certified import solve_certified
 from skijump.optimize.grid import grid_axes, grid_tolerance, solve_grid
 from skijump.optimize.model import paper_momentum_coefficients
 from skijump.optimize.solve import MOMENTUM_MODELS
-from skijump.optimize.stage import StageProgram
-
-
-def _programs(problem, solution):
-    """NP(1..n) as met along ``solution`` (each from the previous row)."""
-    momentum = MOMENTUM_MODELS[problem.angular_momentum]
-    return [StageProgram.from_problem(problem, j, solution.posture_rad[j - 1],
-                                      solution.velocity_mps[j - 1],
-                                      momentum(problem, solution.posture_rad[j - 1]))
-            for j in range(1, problem.stages + 1)]
-
-
-def _exhaustive_best(program, points_per_axis=(48, 48, 24)):
-    """Best speed over a fine grid of (θ3, θ4, θ5) with θ2 solved from the constraint.
-
-    Every point it keeps meets the constraint exactly and lies in the box, so
-    the proved global optimum can be no worse than any of them.
-    """
-    w, prev = program.momentum_coefficients, program.previous_posture_rad
-    axes = [np.linspace(lo, hi, n) for lo, hi, n in
-            zip(program.lower_rad[1:], program.upper_rad[1:], points_per_axis, strict=True)]
-    t3, t4, t5 = (a.ravel() for a in np.meshgrid(*axes, indexing="ij"))
-    t2 = prev[0] - ((t3 - prev[1]) * w[1] + (t4 - prev[2]) * w[2] + (t5 - prev[3]) * w[3]) / w[0]
-    keep = (t2 >= program.lower_rad[0]) & (t2 <= program.upper_rad[0])
-    theta = np.stack([t2, t3, t4, t5], axis=-1)[keep]
-    return float(np.sqrt(program.speed_squared(theta)).max()) if theta.size else -np.inf
 
 
 @pytest.mark.parametrize("seed", [None, 1, 2, 3, 4, 5, 6])
@@ -49,10 +23,10 @@ def test_certified_is_the_global_optimum_of_every_stage(paper_problem, seed):
     solution = solve(problem)
     assert np.all(solution.optimality_gap_mps <= 1e-6)
     assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
-    for j, program in enumerate(_programs(problem, solution), start=1):
+    for j, program in enumerate(stage_programs(problem, solution), start=1):
         theta = solution.posture_rad[j]
         assert np.all(theta >= program.lower_rad) and np.all(theta <= program.upper_rad)
-        best = _exhaustive_best(program)
+        best = exhaustive_best(program)
         achieved = solution.speed_mps[j]
         assert achieved >= best - 1e-9, f"stage {j}: a feasible point beats the 'optimum'"
         assert achieved - best < 2e-3, f"stage {j}: far above every grid point"
@@ -65,12 +39,12 @@ def test_certified_is_global_with_the_exact_momentum(paper_problem):
     solution = solve(problem)
     assert np.all(solution.optimality_gap_mps <= 1e-6)
     assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
-    for j, program in enumerate(_programs(problem, solution), start=1):
-        assert solution.speed_mps[j] >= _exhaustive_best(program, (32, 32, 16)) - 1e-9
+    for j, program in enumerate(stage_programs(problem, solution), start=1):
+        assert solution.speed_mps[j] >= exhaustive_best(program, (32, 32, 16)) - 1e-9
 
 
 def test_certified_of_a_box_that_is_one_point(paper_problem):
-    program = _programs(paper_problem, solve(paper_problem))[0]
+    program = stage_programs(paper_problem, solve(paper_problem))[0]
     pinned = dataclasses.replace(program, lower_rad=program.previous_posture_rad,
                                  upper_rad=program.previous_posture_rad)
     optimum = solve_certified(pinned)
@@ -98,7 +72,7 @@ def test_literal_box_when_feasible_keeps_inside_the_motion_law(paper_problem):
     problem = dataclasses.replace(paper_problem, stage_box=StageBox.LITERAL)
     solution = solve(problem)
     assert np.all(solution.optimality_gap_mps <= 1e-6)
-    for j, program in enumerate(_programs(problem, solution), start=1):
+    for j, program in enumerate(stage_programs(problem, solution), start=1):
         assert np.all(solution.posture_rad[j] >= program.lower_rad)
         assert np.all(solution.posture_rad[j] <= program.upper_rad)
 
@@ -112,7 +86,7 @@ def _brute_force_grid(program, step_rad):
 
 @pytest.mark.parametrize("stage", [2, 5, 9])
 def test_grid_search_equals_brute_force_over_the_same_grid(paper_problem, stage):
-    program = _programs(paper_problem, solve(paper_problem))[stage - 1]
+    program = stage_programs(paper_problem, solve(paper_problem))[stage - 1]
     step = np.radians(1.0)
     optimum = solve_grid(program, step_rad=step)
     assert program.speed_squared(optimum.posture_rad) == pytest.approx(
@@ -132,7 +106,7 @@ def test_grid_meets_the_constraint_only_to_its_tolerance(paper_problem):
 
 
 def test_grid_axes_include_both_ends_with_steps_no_longer_than_asked(paper_problem):
-    program = _programs(paper_problem, solve(paper_problem))[4]
+    program = stage_programs(paper_problem, solve(paper_problem))[4]
     for axis, lo, hi in zip(grid_axes(program, np.radians(0.5)), program.lower_rad,
                             program.upper_rad, strict=True):
         assert axis[0] == lo and axis[-1] == pytest.approx(hi)

@@ -1,0 +1,182 @@
+"""The certified bound, by hand and at random, and its proof on an ill-conditioned force."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+import pytest
+from conftest import exhaustive_best, perturbed, stage_programs
+
+from skijump.core.records import ForceCoefficients
+from skijump.optimize import solve
+from skijump.optimize.certified import (
+    _Reduced,
+    solve_certified,
+    split_definite,
+)
+
+
+@pytest.fixture(scope="module")
+def ill_conditioned_problem(paper_problem):
+    """The six-point fit of sample session li-baoquan-k45 (2026-12-16), as a problem.
+
+    Its F(θ3, θ4) has coefficients ~1e6 N and a Hessian [[2a, f], [f, 2c]]
+    that is singular to 1e-4 (det/(4ac) = −1.2e-4): the samples lie along one
+    path, and the force is extrapolated to ~1e6 N far from it. The old
+    bound (|∇²F| elementwise, over the whole stage box) ran out of boxes on
+    stages 2–6 with gaps up to 16 m/s.
+    """
+    return dataclasses.replace(
+        paper_problem,
+        force=ForceCoefficients(a=2814427.386, b=-4917996.634, c=1935705.358, e=4078276.879,
+                                f=-4668405.375, h=2150478.361),
+        inertia_kgm2=np.array([0.0582756, 0.313208, 0.85086959, 0.027076, 0.018172,
+                               0.03657453]),
+        initial_velocity_mps=np.array([18.67194721, 0.07416488]),
+        initial_posture_rad=np.array([1.4047474, 1.42164898, 0.65889503, 1.70322985]),
+        final_posture_rad=np.array([1.57079633, 3.12413936, 2.54818071, 2.94960644]),
+        friction_coefficient=0.03,
+    )
+
+
+def test_split_definite_by_hand():
+    pos, neg = split_definite(np.array([[2.0, 0.0], [0.0, -3.0]]))
+    np.testing.assert_allclose(pos, [[2, 0], [0, 0]])
+    np.testing.assert_allclose(neg, [[0, 0], [0, 3]])
+    pos, neg = split_definite(np.array([[1.0, 2.0], [2.0, 1.0]]))  # eigenvalues 3 and −1
+    np.testing.assert_allclose(pos, 1.5 * np.ones((2, 2)))
+    np.testing.assert_allclose(neg, [[0.5, -0.5], [-0.5, 0.5]])
+    pos, neg = split_definite(np.array([[4.0, 2.0], [2.0, 1.0]]))  # semidefinite: as is
+    np.testing.assert_array_equal(pos, [[4, 2], [2, 1]])
+    np.testing.assert_array_equal(neg, np.zeros((2, 2)))
+    pos, neg = split_definite(np.array([[-1.0, 0.0], [0.0, -2.0]]))
+    np.testing.assert_array_equal(pos, np.zeros((2, 2)))
+    np.testing.assert_array_equal(neg, [[1, 0], [0, 2]])
+
+
+def _program(paper_problem, **change):
+    solution = solve(paper_problem)
+    return dataclasses.replace(stage_programs(paper_problem, solution)[4], **change)
+
+
+def test_remainder_bound_is_exact_for_a_linear_force_and_no_area(paper_problem):
+    # v² = c1² + (c2 + β2 F)² with F = bθ3 + eθ4 + h: a quadratic, ∇²v² = 2β2²∇F∇Fᵀ,
+    # so Taylor's second-order term is exactly ½B(d) = β2²(∇F·d)².
+    program = _program(paper_problem, frontal_area_m2=np.zeros(4), friction_factor=0.0,
+                       force=ForceCoefficients(0.0, 300.0, 0.0, -200.0, 0.0, 900.0))
+    reduced = _Reduced(program)
+    bound = reduced.remainder_bound()
+    start, step = np.array([1.9, 1.1, 1.7]), np.array([0.03, -0.02, 0.05])
+    q0, g0, force, force_g = reduced.evaluate(start)
+    q1 = reduced.evaluate(start + step)[0]
+    b = bound(step, force_g, bound.curvatures(np.array([force]), np.array([force]))[0])
+    assert b == pytest.approx(2 * program.force_factor**2 * (force_g @ step) ** 2, rel=1e-12)
+    assert q1 == pytest.approx(q0 + g0 @ step + 0.5 * b, rel=1e-12)
+
+
+def test_curvatures_are_the_corner_extremes_of_k_area_and_s(paper_problem):
+    program = _program(paper_problem, friction_factor=0.002)
+    bound = _Reduced(program).remainder_bound()
+    force_lo, force_hi = np.array([800.0, -50.0]), np.array([5200.0, 30.0])
+    got = bound.curvatures(force_lo, force_hi)
+    area = float(np.sum(program.frontal_area_m2))
+    for row, (lo, hi) in enumerate(zip(force_lo, force_hi, strict=True)):
+        k_area, s = [], []
+        for a in (-area, area):
+            for f in (lo, hi):
+                u1 = program.along_offset - program.drag_factor * a - program.friction_factor * f
+                u2 = program.normal_offset + program.lift_factor * a + program.force_factor * f
+                k_area.append(program.lift_factor * u2 - program.drag_factor * u1)
+                s.append(program.force_factor * u2 - program.friction_factor * u1)
+        np.testing.assert_allclose(got[row], [max(map(abs, k_area)), max(max(s), 0),
+                                              max(-min(s), 0)], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("case", ["paper", "perturbed", "ill-conditioned", "concave"])
+def test_taylor_with_the_remainder_bound_is_an_upper_bound(paper_problem,
+                                                           ill_conditioned_problem, case):
+    problem = {"paper": paper_problem, "perturbed": perturbed(paper_problem, 3),
+               "ill-conditioned": ill_conditioned_problem,
+               "concave": dataclasses.replace(ill_conditioned_problem, force=ForceCoefficients(
+                   -3657362.8, 6543080.9, -2454996.2, -5370470.7, 5995643.8, -2919740.2))}[case]
+    rng = np.random.default_rng(7)
+    for program in stage_programs(problem, solve(problem))[1::3]:
+        reduced = _Reduced(program)
+        bound = reduced.remainder_bound()
+        width = reduced.upper - reduced.lower
+        for _ in range(20):  # a random sub-box, a reference and points in it
+            half = width * rng.uniform(0.01, 0.5) / 2
+            centre = reduced.lower + half + rng.uniform(0, 1, 3) * (width - 2 * half)
+            _, _, f_centre, gf_centre = reduced.evaluate(centre)
+            curvatures = bound.curvatures(*bound.force_range(np.array([f_centre]),
+                                                             gf_centre[None], half))[0]
+            reference = centre + rng.uniform(-1, 1, 3) * half
+            points = centre + rng.uniform(-1, 1, (200, 3)) * half
+            q_ref, g_ref, _, gf_ref = reduced.evaluate(reference)
+            force = reduced.evaluate(points)[2]
+            lo, hi = bound.force_range(np.array([f_centre]), gf_centre[None], half)
+            assert np.all(force >= lo - 1e-9 * abs(lo)) and np.all(force <= hi + 1e-9 * abs(hi))
+            steps = points - reference
+            taylor = q_ref + steps @ g_ref + 0.5 * bound(steps, gf_ref, curvatures)
+            q = reduced.evaluate(points)[0]
+            assert np.all(q <= taylor + 1e-9 * np.abs(q)), case
+
+
+def test_certified_proves_every_stage_of_an_ill_conditioned_force(ill_conditioned_problem):
+    problem = ill_conditioned_problem
+    solution = solve(problem)
+    assert np.all(solution.optimality_gap_mps <= 1e-6)
+    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
+    for j, program in enumerate(stage_programs(problem, solution), start=1):
+        theta = solution.posture_rad[j]
+        assert np.all(theta >= program.lower_rad) and np.all(theta <= program.upper_rad)
+        best = exhaustive_best(program, (64, 64, 32))
+        assert solution.speed_mps[j] >= best - 1e-9, f"stage {j}: a feasible point beats it"
+        assert solution.speed_mps[j] - best < 0.05, f"stage {j}: far above every grid point"
+
+
+def test_certified_proves_a_fitted_sample_session():
+    from conftest import REPO
+
+    from skijump.fit import fit_session
+    from skijump.ingest import read_session
+
+    problem = fit_session(read_session(REPO / "sample_data" / "li-baoquan-k45")).problem
+    solution = solve(problem)
+    assert np.all(solution.optimality_gap_mps <= 1e-6)
+    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
+    for j, program in enumerate(stage_programs(problem, solution), start=1):
+        assert solution.speed_mps[j] >= exhaustive_best(program, (32, 32, 16)) - 1e-9
+
+
+def test_a_search_out_of_budget_reports_its_gap_and_warns(ill_conditioned_problem, caplog):
+    proved = solve(ill_conditioned_problem)
+    program = stage_programs(ill_conditioned_problem, proved)[3]
+    with caplog.at_level(logging.WARNING, logger="skijump.optimize.certified"):
+        optimum = solve_certified(program, box_budget=8)
+    assert optimum.gap_mps > 1e-6
+    assert caplog.records and caplog.records[0].levelno == logging.WARNING
+    assert caplog.records[0].getMessage().startswith(
+        "stage 4: NOT PROVED: the certified search stopped at its budget")
+    assert f"a gap of {optimum.gap_mps:.3g} m/s > 1e-06 m/s" in caplog.records[0].getMessage()
+    # feasible, and the gap is honest: the proved optimum lies within it
+    theta = optimum.posture_rad
+    assert np.all(theta >= program.lower_rad) and np.all(theta <= program.upper_rad)
+    assert abs(program.residual(theta)) <= 1e-9
+    v = float(np.sqrt(program.speed_squared(theta)))
+    assert v <= proved.speed_mps[4] + 1e-9 <= v + optimum.gap_mps + 2e-9
+
+
+def test_a_proved_search_logs_nothing(paper_problem, caplog):
+    with caplog.at_level(logging.WARNING, logger="skijump.optimize.certified"):
+        solve(perturbed(paper_problem, 2))
+    assert not caplog.records
+
+
+def test_every_stage_of_the_worked_example_is_proved_on_its_whole_box(paper_problem):
+    # the bound is tight enough that no box needs splitting: one box per stage
+    solution = solve(paper_problem)
+    for program in stage_programs(paper_problem, solution):
+        assert solve_certified(program).boxes == 1
