@@ -4,12 +4,13 @@ import numpy as np
 import pytest
 from fit_synthetic import SEGMENTS, landmarks, posture_at
 
-from skijump.core.body import segment_com_positions, system_com
+from skijump.core.body import LANDMARKS, segment_com_positions, system_com
 from skijump.fit.kinematics import (
     arm_offsets,
     com_velocity,
     posture_over_time,
     resample_to_film,
+    rigid_chain,
     segment_com_from_landmarks,
     segment_lengths,
     ski_com_offset,
@@ -71,3 +72,29 @@ def test_resampling_averages_the_frame_and_skips_invalid_samples():
     assert np.isnan(out[2])  # outside the log
     valid[(t > 0.047) & (t < 0.053)] = False
     assert np.isnan(resample_to_film(t, f, valid, [0.05], frame_s=0.005)[0])
+
+
+def test_the_rigid_chain_leaves_an_exact_chain_as_it_is():
+    _, _, points = _points()
+    np.testing.assert_allclose(rigid_chain(points, SEGMENTS.length_m[1:5]), points, atol=1e-12)
+
+
+def test_the_rigid_chain_keeps_its_lengths_and_reduces_the_angle_noise():
+    # The paper's take-off: the knee 81 -> 132 degrees, bent throughout.
+    posture = posture_at(TIME, start_s=0.05, duration_s=0.2,
+                         thetat_deg=np.array([92.0, 132.0, 99.0, 112.0]))
+    points = landmarks(posture, np.stack([18.0 * TIME, np.full_like(TIME, 0.1)], axis=-1))
+    noisy = points + np.random.default_rng(11).normal(0.0, 0.009, points.shape)  # 0.8 px
+    chained = rigid_chain(noisy, SEGMENTS.length_m[1:5])
+    np.testing.assert_allclose(segment_lengths(chained)[1:5], SEGMENTS.length_m[1:5],
+                               atol=1e-9)
+    # Only the chain moves: skis and arms are as measured.
+    for name in ("ski_tip", "ski_tail", "elbow", "wrist"):
+        k = LANDMARKS.index(name)
+        np.testing.assert_array_equal(chained[:, k], noisy[:, k])
+
+    def rms(p):
+        return np.sqrt(np.mean((posture_over_time(p) - posture) ** 2))
+
+    # Frame by frame 12-20 % less angle noise over five seeds (the hip most).
+    assert rms(chained) < 0.9 * rms(noisy)

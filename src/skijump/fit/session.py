@@ -2,10 +2,12 @@
 
 The steps, each a function of its own module:
 
-1. bridge short gaps in each landmark (cubic spline), refuse long ones;
-2. low-pass the landmark trajectories (zero-lag Butterworth, cut-off from
-   Winter's residual analysis unless the session sets one);
-3. joint angles θ2..θ5 per frame, continuous in time;
+1. bridge short gaps in each landmark (GCV smoothing spline), refuse long ones;
+2. fit the ankle-to-head chain, frame by frame, on the film's segment lengths
+   over the take-off (:func:`~skijump.fit.kinematics.rigid_chain`);
+3. low-pass the landmark trajectories (zero-lag Butterworth, cut-off from
+   Winter's residual analysis unless the session sets one), then joint
+   angles θ2..θ5 per frame, continuous in time;
 4. take-off start and end (force plate or film marks) and the sync;
 5. segment parameters (table by stature, mass and sex; lengths and arm
    offsets from the film; explicit inertias win);
@@ -51,6 +53,7 @@ from skijump.fit.kinematics import (
     com_velocity,
     posture_over_time,
     resample_to_film,
+    rigid_chain,
     segment_lengths,
     ski_com_offset,
     system_com_from_landmarks,
@@ -313,17 +316,18 @@ def fit_session(session: Session, /) -> FitResult:
                        f"{film.frame.shape[0]}", file=film.source, location="frames")
 
     filled = filled_landmarks(session)
-    cutoff_hz, cutoff_source = _cutoff(session, filled)
-    points = butter_lowpass(filled, fps, cutoff_hz=cutoff_hz, order=session.filter.order)
-    posture = posture_over_time(points)
-
     events = resolve_events(session)
     sources = dict(events.sources)
-    sources["filter_cutoff_hz"] = cutoff_source
     window = (film.time_s >= events.start_s) & (film.time_s <= events.end_s)
     if not window.any():
         raise FitError(f"no film frame inside the take-off {events.start_s:.4f}.."
                        f"{events.end_s:.4f} s", file=film.source, location="take-off window")
+    # The chain first, frame by frame on the measured points: fitted after the low-pass
+    # it would take the filter's shortening of fast-turning bodies for posture.
+    chained = rigid_chain(filled, segment_lengths(filled[window])[1:5])
+    cutoff_hz, sources["filter_cutoff_hz"] = _cutoff(session, chained)
+    points = butter_lowpass(chained, fps, cutoff_hz=cutoff_hz, order=session.filter.order)
+    posture = posture_over_time(points)
 
     segments, inertia_table = _segments(session, points[window], sources)
     theta0 = _initial_posture(session, events, film.time_s, posture, sources)
@@ -331,7 +335,7 @@ def fit_session(session: Session, /) -> FitResult:
     lift_drag, sources["lift_drag_ratio"] = _lift_drag(session, theta0)
     com = system_com_from_landmarks(points, segments)
     velocity, start_velocity, sources["com_velocity_mps"] = _com_velocity(
-        session, events, posture, system_com_from_landmarks(filled, segments), com, lift_drag)
+        session, events, posture, system_com_from_landmarks(chained, segments), com, lift_drag)
     force_on_film = resample_to_film(session.force.time_s, session.force.normal_n,
                                      session.force.valid, film.time_s + events.film_offset_s,
                                      frame_s=1.0 / fps)
