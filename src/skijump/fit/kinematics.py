@@ -237,6 +237,8 @@ def com_velocity(com_m: ArrayLike, /, fs_hz: float) -> NDArray[np.float64]:
     second order at the ends): the trajectory is already low-passed, so a
     smoothing differentiator (Savitzky–Golay) would filter it twice and shift
     the effective cut-off. v1 is along the table (x), v2 perpendicular (y).
+    ``fit_session`` uses it outside the take-off and its first 0.1 s of
+    flight, where the forces are not known (inside, :mod:`skijump.fit.impulse`).
 
     Parameters
     ----------
