@@ -3,11 +3,15 @@
 Method
 ------
 1. *Eliminate one angle.* The constraint w·(θ − θ^(j−1)) = 0 is linear, so
-   the angle k with the largest |w_k| is a function of the other three,
+   one angle θ_k is a function of the other three,
    θ_k = θ_k^(j−1) + a·(y − y^(j−1)) with y the other three angles and
-   a = −w_y / w_k (|a| ≤ 1, so the reduced problem is well scaled). Its box
-   becomes a slab sl ≤ a·y ≤ sh, and every reduced point meets the
-   constraint exactly.
+   a = −w_y / w_k. Its box becomes a slab sl ≤ a·y ≤ sh, and every reduced
+   point meets the constraint exactly. k is the angle whose box the
+   constraint sweeps most, |w_k|·range_k, among those with |w_k| at least a
+   quarter of the largest (|a| ≤ 4, well scaled): the slab is then wide
+   against the reduced box (eliminating a narrow-boxed angle leaves a thin
+   slab that most sub-boxes miss or stick out of: 10 times the boxes on a
+   fitted session).
 2. *Bound.* A sub-box Y of the reduced box, cut by the slab, is a 3-D
    polytope whose vertices lie among the box's 8 corners and the 24
    crossings of its edges with the slab's planes. Taylor's theorem with the
@@ -68,6 +72,11 @@ _VERTICES = 32  # 8 corners + 12 edges × 2 planes
 # The angles kept when θ_k is eliminated, and y → θ for them (row k filled in per stage).
 _FREE = tuple(np.array([i for i in range(4) if i != k]) for k in range(4))
 _SELECT = tuple(np.eye(4)[:, free] for free in _FREE)
+
+
+def _dot(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row-wise a·b over the last axis (einsum: a sum over a last axis of 3 is slow)."""
+    return np.einsum("...i,...i->...", a, b)
 
 
 @functools.lru_cache(maxsize=64)
@@ -230,13 +239,27 @@ class RemainderBound:
         phase_step = step @ self.phase_matrix.T
         area_first = np.abs(phase_step) @ self.area_weights
         area_second = (phase_step * phase_step) @ self.area_weights
-        h_pos = ((step @ self.force_hessian_pos) * step).sum(axis=-1)
-        h_neg = ((step @ self.force_hessian_neg) * step).sum(axis=-1)
-        force_first = np.abs((step * force_gradient).sum(axis=-1)) + h_pos + h_neg
+        h_pos = _dot(step @ self.force_hessian_pos, step)
+        h_neg = _dot(step @ self.force_hessian_neg, step)
+        force_first = np.abs(_dot(step, force_gradient)) + h_pos + h_neg
         e1 = abs(self.drag_factor) * area_first + abs(self.friction_factor) * force_first
         e2 = abs(self.lift_factor) * area_first + abs(self.force_factor) * force_first
         return 2.0 * (e1 * e1 + e2 * e2 + curvatures[..., 0] * area_second
                       + curvatures[..., 1] * h_pos + curvatures[..., 2] * h_neg)
+
+
+def _eliminated(momentum_coefficients: NDArray[np.float64],
+                box_width_rad: NDArray[np.float64]) -> int:
+    """The angle k to eliminate: the one whose box the constraint sweeps most.
+
+    Largest |w_k|·(range of θ_k) among the angles with |w_k| ≥ max|w|/4 (so
+    |a| ≤ 4 keeps the reduced problem well scaled): its slab is then wide
+    against the reduced box and few sub-boxes miss it. Without any width,
+    the largest |w_k|.
+    """
+    weight = np.abs(momentum_coefficients)
+    sweep = np.where(weight >= 0.25 * weight.max(), weight * box_width_rad, 0.0)
+    return int(np.argmax(sweep)) if sweep.max() > 0 else int(np.argmax(weight))
 
 
 class _Reduced:
@@ -245,7 +268,7 @@ class _Reduced:
     def __init__(self, program: StageProgram) -> None:
         w = program.momentum_coefficients
         self.program = program
-        k = self.k = int(np.argmax(np.abs(w)))
+        k = self.k = _eliminated(w, program.upper_rad - program.lower_rad)
         free = self.free = _FREE[k]
         a = self.a = -w[free] / w[k]
         self.lower, self.upper = program.lower_rad[free], program.upper_rad[free]
@@ -291,7 +314,7 @@ class _Reduced:
         area = np.sin(phase) @ self.area_weights
         d_area = np.cos(phase) @ self.area_phase
         d_force = y @ self.force_hessian + self.force_linear
-        force = 0.5 * ((d_force + self.force_linear) * y).sum(axis=-1) + self.force_constant
+        force = 0.5 * _dot(d_force + self.force_linear, y) + self.force_constant
         u1 = p.along_offset - p.drag_factor * area - p.friction_factor * force
         u2 = p.normal_offset + p.lift_factor * area + p.force_factor * force
         k_area = 2.0 * (p.lift_factor * u2 - p.drag_factor * u1)
@@ -376,26 +399,33 @@ def solve_certified(program: StageProgram, *,
             break
         centre, deltas, feasible = centre[rows], deltas[rows], feasible[rows]
         n, evaluated = centre.shape[0], evaluated + centre.shape[0]
-        # v², gradients and F at every candidate vertex and, last, every centre
-        points = np.concatenate([(centre[:, None, :] + deltas).reshape(-1, 3), centre])
+        # v², gradients and F at every feasible vertex (m of them, by box) and every centre
+        box_of, vertex_of = np.nonzero(feasible)
+        m = box_of.size
+        points = np.concatenate([centre[box_of] + deltas[box_of, vertex_of], centre])
         q, g, force, force_g = reduced.evaluate(points)
-        vertex_q = np.where(feasible, q[:-n].reshape(n, _VERTICES), -np.inf)
-        top = np.arange(n) * _VERTICES + np.argmax(vertex_q, axis=1)
+        vertex_q = np.full((n, _VERTICES), -np.inf)
+        vertex_q[box_of, vertex_of] = q[:m]
+        pair = np.empty((n, _VERTICES), dtype=np.intp)
+        pair[box_of, vertex_of] = np.arange(m)
+        top = pair[np.arange(n), np.argmax(vertex_q, axis=1)]  # each box's best vertex
         top_q = q[top]
         i = int(np.argmax(top_q))
         if top_q[i] > best_q:
             best_q, best_y = float(top_q[i]), points[top[i]].copy()
         tolerance_q = tolerance_mps * np.sqrt(max(best_q, 0.0))  # half of 2v·tol: a margin
-        curvatures = remainder.curvatures(*remainder.force_range(force[-n:], force_g[-n:],
-                                                                 half))
-        # both bounds at once: about each box's best vertex (rows :n) and its centre (n:)
-        reference = np.concatenate([top, n * _VERTICES + np.arange(n)])
-        vertex_points = points[:-n].reshape(n, _VERTICES, 3)
-        steps = np.concatenate([vertex_points, vertex_points]) - points[reference][:, None, :]
-        excess = _taylor_excess(steps, np.concatenate([feasible, feasible]), g[reference],
-                                force_g[reference], np.concatenate([curvatures, curvatures]),
+        curvatures = remainder.curvatures(*remainder.force_range(force[m:], force_g[m:], half))
+        # both bounds at once, per feasible vertex: about its box's best vertex, then centre
+        reference = np.concatenate([top[box_of], m + box_of])
+        excess = _taylor_excess(np.concatenate([points[:m], points[:m]]) - points[reference],
+                                g[reference], force_g[reference],
+                                np.concatenate([curvatures[box_of], curvatures[box_of]]),
                                 remainder)
-        bound = np.minimum(top_q + np.maximum(excess[:n], 0.0), q[-n:] + excess[n:])
+        per_box = np.full((2, n, _VERTICES), -np.inf)
+        per_box[0, box_of, vertex_of] = excess[:m]
+        per_box[1, box_of, vertex_of] = excess[m:]
+        per_box = per_box.max(axis=2)
+        bound = np.minimum(top_q + np.maximum(per_box[0], 0.0), q[m:] + per_box[1])
         keep = bound > best_q + tolerance_q
         if not np.all(keep):
             closed_bound = max(closed_bound, float(bound[~keep].max()))
@@ -418,14 +448,11 @@ def solve_certified(program: StageProgram, *,
     return StageOptimum(posture_rad=theta, gap_mps=gap, boxes=evaluated)
 
 
-def _taylor_excess(steps: NDArray[np.float64], feasible: NDArray[np.bool_],
-                   gradient: NDArray[np.float64], force_gradient: NDArray[np.float64],
-                   curvatures: NDArray[np.float64],
+def _taylor_excess(steps: NDArray[np.float64], gradient: NDArray[np.float64],
+                   force_gradient: NDArray[np.float64], curvatures: NDArray[np.float64],
                    remainder: RemainderBound) -> NDArray[np.float64]:
-    """max over a box's feasible vertices of g·d + ½B(d), d = vertex − reference, (n,)."""
-    excess = (steps * gradient[:, None, :]).sum(axis=-1) \
-        + 0.5 * remainder(steps, force_gradient[:, None, :], curvatures[:, None, :])
-    return np.where(feasible, excess, -np.inf).max(axis=1)
+    """g·d + ½B(d) for steps d (k, 3) from references with gradients g, ∇F (k, 3)."""
+    return _dot(steps, gradient) + 0.5 * remainder(steps, force_gradient, curvatures)
 
 
 def _split(centre: NDArray[np.float64], half: NDArray[np.float64],
