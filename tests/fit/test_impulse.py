@@ -119,3 +119,17 @@ def test_the_initial_velocity_is_the_fitted_trajectorys_at_takeoff_start():
     end = np.flatnonzero(fit.kinematics.time_s <= fit.takeoff_end_s)[-1]
     assert fit.kinematics.com_velocity_mps[end] == pytest.approx(
         true_com_velocity(fit.kinematics.time_s)[end], abs=0.01)
+
+
+def test_forces_that_do_not_explain_the_film_are_refused(caplog):
+    # The athlete's mass a quarter too high: F/m misses the rise by 5 m/s^2.
+    session = make_session(noise_m=0.002, seed=5)
+    heavy = dataclasses.replace(session, athlete=dataclasses.replace(
+        session.athlete, body_mass_kg=session.athlete.body_mass_kg * 1.25))
+    fit = fit_session(heavy)
+    assert fit.sources["com_velocity_mps"].startswith(
+        "the low-passed film differentiated (the plate's forces do not explain the filmed "
+        "centre of mass: residual RMS")
+    assert "check the sync, the masses and the plate's calibration" in caplog.text
+    np.testing.assert_array_equal(fit.kinematics.com_velocity_mps,
+                                  com_velocity(fit.kinematics.com_m, session.film.fps))

@@ -235,6 +235,12 @@ def _stage_lift_drag(time_s: NDArray[np.float64], events: TakeoffEvents,
     return lift_drag[stage]
 
 
+#: The forces' trajectory is refused when its residual exceeds this many times what the
+#: low-pass removes, plus :data:`UNEXPLAINED_FLOOR_M` (noise-free film removes ~0).
+UNEXPLAINED_FACTOR = 2.0
+UNEXPLAINED_FLOOR_M = 0.002
+
+
 def _com_velocity(session: Session, events: TakeoffEvents, posture: NDArray[np.float64],
                   raw_com: NDArray[np.float64], filtered_com: NDArray[np.float64],
                   lift_drag: NDArray[np.float64]
@@ -242,10 +248,12 @@ def _com_velocity(session: Session, events: TakeoffEvents, posture: NDArray[np.f
     """The centre of mass's velocity per frame (see :mod:`skijump.fit.impulse`).
 
     From take-off start to :data:`~skijump.fit.impulse.FLIGHT_WINDOW_S` after
-    its end: the forces' trajectory fitted to the unfiltered film; elsewhere
-    (and when the force log does not cover the take-off), the low-passed
-    film differentiated. Returns the velocity per frame, the velocity at
-    take-off start (``None`` without the forces) and where they came from.
+    its end: the forces' trajectory fitted to the unfiltered film. Elsewhere,
+    and everywhere when the force log does not cover the take-off or the
+    forces' trajectory leaves more than twice what the low-pass removes
+    (sync, masses or plate off: logged), the low-passed film differentiated.
+    Returns the velocity per frame, the velocity at take-off start (``None``
+    without the forces) and where they came from.
     """
     film, force, settings = session.film, session.force, session.optimize
     differentiated = com_velocity(filtered_com, film.fps)
@@ -277,6 +285,18 @@ def _com_velocity(session: Session, events: TakeoffEvents, posture: NDArray[np.f
         fitted = fit_integration_constants(film.time_s, raw_com, grid, acceleration)
     except ValueError as error:
         return differentiated, None, f"{fallback} ({error})"
+    # What the low-pass takes out over the same frames is about the noise: the forces'
+    # trajectory should leave no more (else sync, masses or the plate are off).
+    removed = raw_com[fitted.frames] - filtered_com[fitted.frames]
+    noise_m = np.sqrt(np.mean(removed * removed, axis=0))
+    if np.any(fitted.residual_rms_m > UNEXPLAINED_FACTOR * noise_m + UNEXPLAINED_FLOOR_M):
+        residual_mm = ", ".join(f"{1000 * r:.1f}" for r in fitted.residual_rms_m)
+        noise_mm = ", ".join(f"{1000 * r:.1f}" for r in noise_m)
+        reason = (f"the plate's forces do not explain the filmed centre of mass: residual RMS "
+                  f"{residual_mm} mm against the low-pass's {noise_mm} mm (check the sync, the "
+                  f"masses and the plate's calibration)")
+        logger.warning(reason)
+        return differentiated, None, f"{fallback} ({reason})"
     velocity = differentiated.copy()
     velocity[fitted.frames] = fitted.velocity_mps
     residual_mm = ", ".join(f"{1000 * r:.1f}" for r in fitted.residual_rms_m)
