@@ -3,29 +3,35 @@
 Run from the repository root (casadi is the bench-only extra ``bench``)::
 
     python bench/optimize_bench.py [--problems 21] [--repeats 5] [--fine-problems 1]
+                                   [--sessions NAME ...]
 
 Methods: ``certified`` (skijump's default), the paper's ``grid`` at 1°, 0.5°,
 0.25° and 0.1°, scipy SLSQP from the box centre, and IPOPT (through casadi)
 from the box centre. For each it reports
 
-- the median wall time of a full 9-stage solve (each method on its own
-  trajectory, NP(j) starting from its own NP(j−1));
-- per stage, v minus certified's v, worst and best over all stages: every
-  method is run on the *same* stage programs, those met along the certified
-  trajectory, so stages are compared like for like (a method can only beat
-  the proved optimum by violating (3.11), as the grid does);
+- the median wall and CPU time of a full 9-stage solve (each method on its
+  own trajectory, NP(j) starting from its own NP(j−1));
+- per stage, v against certified's v: the worst shortfall, the most above,
+  and how many stages beat certified by over 1e-6 m/s while meeting (3.11)
+  to 1e-9 (the bar: none). Every method is run on the *same* stage
+  programs, those met along the certified trajectory, so stages are compared
+  like for like; a method can only beat the proved optimum by violating
+  (3.11), as the grid does;
 - the worst |residual| of (3.11) over those stage solves.
 
-The 0.1° grid costs tens of seconds per solve here, so it runs on the first
-``--fine-problems`` problems only (default: the worked example alone).
-Timings are noisy on a shared machine; the table in bench/README.md says where
-it ran.
+The 0.1° grid costs tens of seconds per solve, so it runs on the first
+``--fine-problems`` problems only (default: the worked example alone). A
+second table does the same for the problems fitted from sample sessions
+(``skijump.fit``; F poorly determined there, coefficients ~1e6 N), without
+the 0.25° and 0.1° grids. Timings are noisy on a shared machine; the table in
+bench/README.md says where it ran.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import platform
 import statistics
 import sys
@@ -50,6 +56,8 @@ from skijump.optimize.stage import StageProgram
 REPO = Path(__file__).resolve().parents[1]
 PAPER_PROBLEM = REPO / "sample_data" / "paper-example" / "problem.toml"
 SEED = 20261213
+DEFAULT_SESSIONS = ["li-baoquan-k45", "li-baoquan-k45-c3d", "li-baoquan-k45-dltdv",
+                    "li-baoquan-k45-hip-first", "kang-jian-k90"]
 
 StageSolve = Callable[[StageProgram], np.ndarray]
 
@@ -142,18 +150,87 @@ def _as_stage_solver(stage_solve: StageSolve):
 
 
 def _stage_programs(problem: TakeoffProblem):
-    """NP(1..n) along the certified trajectory, with certified's speed at each."""
-    solution = solve_stages(problem, _as_stage_solver(methods_cache["certified"]),
+    """NP(1..n) along the certified trajectory, with certified's speed and proved gap at each."""
+    solution = solve_stages(problem, lambda program, _: solve_certified(program),
                             method=SolverMethod.CERTIFIED)
     momentum = MOMENTUM_MODELS[problem.angular_momentum]
     programs = [StageProgram.from_problem(problem, j, solution.posture_rad[j - 1],
                                           solution.velocity_mps[j - 1],
                                           momentum(problem, solution.posture_rad[j - 1]))
                 for j in range(1, problem.stages + 1)]
-    return programs, solution.speed_mps[1:]
+    return programs, solution.speed_mps[1:], float(solution.optimality_gap_mps.max())
 
 
-methods_cache: dict[str, StageSolve] = {}
+def _bench(all_methods: dict[str, StageSolve], problems: list[TakeoffProblem], *,
+           repeats: int, fine_problems: int, slow: tuple[str, ...]) -> list[dict]:
+    """One row per method: times, shortfall against certified, (3.11) residuals."""
+    stage_sets = [_stage_programs(p) for p in problems]
+    rows = []
+    for name, stage_solve in all_methods.items():
+        count = fine_problems if name.startswith(slow) else len(problems)
+        if count == 0:
+            continue
+        reps = 1 if name.startswith(slow) else repeats
+        times, cpu_times, residual, lowest, highest, beats = [], [], 0.0, np.inf, -np.inf, 0
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for problem, (programs, best, _) in zip(problems[:count], stage_sets[:count],
+                                                    strict=True):
+                solver = _as_stage_solver(stage_solve)
+                for _ in range(reps):
+                    start, cpu_start = time.perf_counter(), time.process_time()
+                    solve_stages(problem, solver, method=SolverMethod.CERTIFIED)
+                    times.append(time.perf_counter() - start)
+                    cpu_times.append(time.process_time() - cpu_start)
+                for program, v_best in zip(programs, best, strict=True):
+                    theta = stage_solve(program)
+                    v = float(np.sqrt(program.speed_squared(theta)))
+                    r = abs(float(program.residual(theta)))
+                    lowest, highest = min(lowest, v - v_best), max(highest, v - v_best)
+                    beats += (v > v_best + 1e-6) and r <= 1e-9  # the bar: never happens
+                    residual = max(residual, r)
+        rows.append({"name": name, "problems": count, "wall": statistics.median(times),
+                     "cpu": statistics.median(cpu_times), "lowest": lowest, "highest": highest,
+                     "beats": beats, "stages": sum(len(s[0]) for s in stage_sets[:count]),
+                     "residual": residual,
+                     "gap": max(s[2] for s in stage_sets[:count])})
+    return rows
+
+
+def _print_table(rows: list[dict]) -> None:
+    print("| method | problems | median wall time per 9-stage solve | median CPU time | "
+          "worst per-stage shortfall of v against certified | most v above certified | "
+          "stages above certified by > 1e-6 m/s with \\|(3.11)\\| ≤ 1e-9 | "
+          "worst \\|(3.11) residual\\| [kg·m²·rad] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['name']} | {r['problems']} | {r['wall'] * 1e3:.1f} ms | "
+              f"{r['cpu'] * 1e3:.1f} ms | {max(-r['lowest'], 0.0):.1e} m/s | "
+              f"{max(r['highest'], 0.0):.1e} m/s | {r['beats']}/{r['stages']} | "
+              f"{r['residual']:.1e} |")
+    certified = next(r for r in rows if r["name"] == "certified")
+    ipopt = next(r for r in rows if r["name"].startswith("IPOPT"))
+    print(f"\ncertified: largest proved gap {certified['gap']:.1e} m/s; IPOPT / certified "
+          f"median time: wall {ipopt['wall'] / certified['wall']:.1f}, "
+          f"CPU {ipopt['cpu'] / certified['cpu']:.1f}")
+
+
+def _fitted_problems(names: list[str]) -> list[tuple[str, TakeoffProblem]]:
+    """The problems ``skijump run`` would solve for these sample sessions (fit alone)."""
+    import logging
+
+    from skijump.fit import fit_session
+    from skijump.ingest import read_session
+
+    logging.disable(logging.WARNING)
+    out = []
+    for name in names:
+        try:
+            out.append((name, fit_session(read_session(REPO / "sample_data" / name)).problem))
+        except Exception as error:  # a bench reports a session it cannot fit and goes on
+            print(f"{name}: not fitted ({error})", file=sys.stderr)
+    logging.disable(logging.NOTSET)
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -164,59 +241,28 @@ def main(argv: list[str] | None = None) -> int:
                         help="timed full solves per problem for the fast methods")
     parser.add_argument("--fine-problems", type=int, default=1,
                         help="problems the 0.1° grid runs on (slow)")
+    parser.add_argument("--sessions", nargs="*", default=DEFAULT_SESSIONS,
+                        help="sample sessions whose fitted problems get a second table "
+                             "(0.25° and 0.1° grids left out)")
     args = parser.parse_args(argv)
 
     base = read_problem(PAPER_PROBLEM)
     rng = np.random.default_rng(SEED)
     problems = [base] + [perturbed(base, rng) for _ in range(args.problems - 1)]
-    methods_cache.update(methods(Ipopt()))
-    stage_sets = [_stage_programs(p) for p in problems]
-
-    rows = []
-    for name, stage_solve in methods_cache.items():
-        fine = name.startswith("grid 0.1") or name.startswith("grid 0.25")
-        count = args.fine_problems if name.startswith("grid 0.1") else len(problems)
-        if count == 0:
-            continue
-        repeats = 1 if fine else args.repeats
-        times, cpu_times, residual, excess_count = [], [], 0.0, 0
-        lowest, highest = np.inf, -np.inf
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            for problem, (programs, best) in zip(problems[:count], stage_sets[:count],
-                                                 strict=True):
-                solver = _as_stage_solver(stage_solve)
-                for _ in range(repeats):
-                    start, cpu_start = time.perf_counter(), time.process_time()
-                    solve_stages(problem, solver, method=SolverMethod.CERTIFIED)
-                    times.append(time.perf_counter() - start)
-                    cpu_times.append(time.process_time() - cpu_start)
-                for program, v_best in zip(programs, best, strict=True):
-                    theta = stage_solve(program)
-                    v = float(np.sqrt(program.speed_squared(theta)))
-                    lowest, highest = min(lowest, v - v_best), max(highest, v - v_best)
-                    excess_count += v > v_best + 1e-6
-                    residual = max(residual, abs(float(program.residual(theta))))
-        rows.append((name, count, statistics.median(times), statistics.median(cpu_times),
-                     lowest, highest, residual, excess_count, count * problems[0].stages))
+    all_methods = methods(Ipopt())
 
     print(f"machine: {platform.platform()}, {platform.processor() or platform.machine()}, "
+          f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at start, "
           f"python {sys.version.split()[0]}, numpy {np.__version__}")
-    print(f"problems: the worked example + {args.problems - 1} perturbed (seed {SEED}); "
-          f"{problems[0].stages} stages each")
-    print()
-    print("| method | problems | median wall time per 9-stage solve | median CPU time | "
-          "per-stage v − v_certified, worst … best | stages above certified (> 1e-6) | "
-          "worst \\|(3.11) residual\\| |")
-    print("|---|---|---|---|---|---|---|")
-    for name, count, median, cpu, lowest, highest, residual, excess, stages in rows:
-        print(f"| {name} | {count} | {median * 1e3:.1f} ms | {cpu * 1e3:.1f} ms | "
-              f"{lowest:+.1e} … {highest:+.1e} m/s | {excess}/{stages} | "
-              f"{residual:.1e} kg·m²·rad |")
-    certified = rows[0]
-    ipopt = next(r for r in rows if r[0].startswith("IPOPT"))
-    print(f"\nIPOPT / certified median time: wall {ipopt[2] / certified[2]:.1f}, "
-          f"CPU {ipopt[3] / certified[3]:.1f}")
+    print(f"\nproblems: the worked example + {args.problems - 1} perturbed (seed {SEED}); "
+          f"{problems[0].stages} stages each\n")
+    _print_table(_bench(all_methods, problems, repeats=args.repeats,
+                        fine_problems=args.fine_problems, slow=("grid 0.1",)))
+    fitted = _fitted_problems(args.sessions)
+    if fitted:
+        print(f"\nfitted sample sessions: {', '.join(n for n, _ in fitted)}\n")
+        _print_table(_bench(all_methods, [p for _, p in fitted], repeats=args.repeats,
+                            fine_problems=0, slow=("grid 0.25", "grid 0.1")))
     return 0
 
 

@@ -12,6 +12,7 @@ from conftest import exhaustive_best, perturbed, stage_programs
 from skijump.core.records import ForceCoefficients
 from skijump.optimize import solve
 from skijump.optimize.certified import (
+    _eliminated,
     _Reduced,
     solve_certified,
     split_definite,
@@ -54,6 +55,14 @@ def test_split_definite_by_hand():
     pos, neg = split_definite(np.array([[-1.0, 0.0], [0.0, -2.0]]))
     np.testing.assert_array_equal(pos, np.zeros((2, 2)))
     np.testing.assert_array_equal(neg, [[1, 0], [0, 2]])
+
+
+def test_the_eliminated_angle_is_the_one_the_constraint_sweeps_most():
+    w = np.array([1.30, -1.25, 0.93, -0.027])
+    assert _eliminated(w, np.array([0.01, 0.3, 0.35, 0.2])) == 1  # 1.25·0.3 > 0.93·0.35
+    assert _eliminated(w, np.array([0.01, 0.3, 0.45, 0.2])) == 2
+    assert _eliminated(w, np.array([0.01, 0.0, 0.0, 50.0])) == 0  # |w5| < max|w|/4: never
+    assert _eliminated(w, np.zeros(4)) == 0  # no width: the largest |w|
 
 
 def _program(paper_problem, **change):

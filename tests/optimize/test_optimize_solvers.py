@@ -160,3 +160,12 @@ def test_a_decreasing_angle_is_solved_within_its_box(paper_problem):
 def test_solve_refuses_a_problem_no_stage_can_use(paper_problem, change, message):
     with pytest.raises(OptimizeError, match=message):
         solve(dataclasses.replace(paper_problem, **change))
+
+
+def test_grid_on_a_program_with_no_admitted_point_says_so(paper_problem):
+    # solve() refuses such a program first (check_feasible); the grid alone names the stage
+    program = stage_programs(paper_problem, solve(paper_problem))[2]
+    shifted = program.previous_posture_rad + np.radians([0.5, 0.0, 0.0, 0.0])
+    stuck = dataclasses.replace(program, lower_rad=shifted, upper_rad=shifted)
+    with pytest.raises(RuntimeError, match=r"^stage 3: the grid admitted no point$"):
+        solve_grid(stuck, step_rad=np.radians(1.0))
