@@ -133,3 +133,17 @@ def test_forces_that_do_not_explain_the_film_are_refused(caplog):
     assert "check the sync, the masses and the plate's calibration" in caplog.text
     np.testing.assert_array_equal(fit.kinematics.com_velocity_mps,
                                   com_velocity(fit.kinematics.com_m, session.film.fps))
+
+
+def test_film_marks_before_the_plate_loads_start_the_forces_at_the_loading():
+    # Marked 4 frames (20 ms) before the plate loads at 0.1 s: no free fall in between.
+    session = with_film(make_session(), takeoff_start_frame=16, takeoff_end_frame=60)
+    fit = fit_session(session)
+    assert fit.takeoff_start_s == pytest.approx(0.08)
+    assert fit.sources["com_velocity_mps"].startswith("0.1000 to 0.4000 s")
+    t = fit.kinematics.time_s
+    loaded = (t > 0.1) & (t <= 0.3)  # the plate crosses its threshold just after 0.1 s
+    error = np.abs(fit.kinematics.com_velocity_mps - true_com_velocity(t))
+    assert error[loaded].max() < 0.01
+    # v0 at the marked start, before the forces' window: the film differentiated there.
+    assert fit.problem.initial_velocity_mps == pytest.approx([18.0, 0.0], abs=0.02)

@@ -38,7 +38,7 @@ from skijump.core.settings import InertiaSource, check_stage_count
 from skijump.errors import FitError
 from skijump.fit.aero import interpolate_lift_drag, stage_postures
 from skijump.fit.anthropometry import segment_parameters, table_segments
-from skijump.fit.events import TakeoffEvents, resolve_events
+from skijump.fit.events import TakeoffEvents, detect_loading, resolve_events
 from skijump.fit.filtering import bridge_gaps, butter_lowpass, min_filter_length, residual_analysis
 from skijump.fit.force import ForceSamples, fit_force
 from skijump.fit.impulse import (
@@ -258,18 +258,24 @@ def _com_velocity(session: Session, events: TakeoffEvents, posture: NDArray[np.f
     film, force, settings = session.film, session.force, session.optimize
     differentiated = com_velocity(filtered_com, film.fps)
     fallback = "the low-passed film differentiated"
+    uncovered = f"{fallback} (the force log does not cover the take-off)"
+    try:
+        loading = detect_loading(force)
+    except FitError:  # it never loads, or never unloads
+        return differentiated, None, uncovered
+    # Before the plate loads (film marks earlier than the plate) the in-run carries the
+    # jumper with a force nobody measured: start the forces' trajectory at the loading.
+    grid_start = events.start_s if loading.start_s is None else \
+        max(events.start_s, loading.start_s - events.film_offset_s)
     grid_end = min(events.end_s + FLIGHT_WINDOW_S, float(film.time_s[-1]))
     step = min(1.0 / force.rate_hz, 0.2 / film.fps)
-    grid = np.linspace(events.start_s, grid_end,
-                       int(np.ceil((grid_end - events.start_s) / step)) + 1)
+    grid = np.linspace(grid_start, grid_end, int(np.ceil((grid_end - grid_start) / step)) + 1)
     ok = force.valid & np.isfinite(force.normal_n)
     normal = np.interp(grid + events.film_offset_s, force.time_s[ok], force.normal_n[ok],
                        left=np.nan, right=np.nan)
     on_table = grid <= events.end_s
     if ok.sum() < 2 or np.isnan(normal[on_table]).any():
-        logger.info("the force log does not cover the take-off: centre-of-mass velocity by "
-                    "differentiation")
-        return differentiated, None, f"{fallback} (the force log does not cover the take-off)"
+        return differentiated, None, uncovered
     normal = np.where(np.isnan(normal), 0.0, normal)  # the log ended in flight
     posture_on_grid = np.stack([np.interp(grid, film.time_s, column) for column in posture.T],
                                axis=-1)
@@ -299,12 +305,16 @@ def _com_velocity(session: Session, events: TakeoffEvents, posture: NDArray[np.f
         return differentiated, None, f"{fallback} ({reason})"
     velocity = differentiated.copy()
     velocity[fitted.frames] = fitted.velocity_mps
+    # Within half a frame of take-off start the in-run's velocity hardly changes.
+    at_start = fitted.start_velocity_mps if grid_start - events.start_s <= 0.5 / film.fps \
+        else None
     residual_mm = ", ".join(f"{1000 * r:.1f}" for r in fitted.residual_rms_m)
-    source = (f"take-off start to {grid_end - events.end_s:.3f} s after its end: the plate's "
-              f"force with (3.3)/(3.4)'s friction, drag and lift, integrated and fitted to "
+    source = (f"{grid_start:.4f} to {grid_end:.4f} s (take-off start, or the plate's loading "
+              f"if later, to {grid_end - events.end_s:.3f} s after the edge): the plate's force "
+              f"with (3.3)/(3.4)'s friction, drag and lift, integrated and fitted to "
               f"{fitted.frames.size} film frames (residual RMS {residual_mm} mm); elsewhere "
               f"{fallback}")
-    return velocity, fitted.start_velocity_mps, source
+    return velocity, at_start, source
 
 
 def fit_session(session: Session, /) -> FitResult:
