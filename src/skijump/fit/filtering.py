@@ -60,6 +60,8 @@ def find_gaps(missing: ArrayLike, /) -> list[Gap]:
 
 #: Fewest valid samples for the smoothing spline (fewer: the interpolating one).
 _SMOOTHING_MIN_SAMPLES = 5
+#: Valid samples on each side of a gap that its smoothing spline is fitted to.
+_SMOOTHING_REACH = 20
 
 
 def bridge_gaps(data: ArrayLike, /, *, max_gap: int) -> tuple[NDArray[np.float64], list[Gap]]:
@@ -74,8 +76,10 @@ def bridge_gaps(data: ArrayLike, /, *, max_gap: int) -> tuple[NDArray[np.float64
     2-frame gap came out 2–4° off and lifted the knee's RMS error over the
     take-off from 0.99° to 1.10° after the low-pass. Noise-free data get
     no smoothing from the cross-validation (a cubic comes back to 1e-9).
-    Only the gaps are filled: valid samples stay as measured. With fewer
-    than five valid samples the interpolating cubic spline is used.
+    Each gap's spline is fitted to the valid samples within 20 of it (all of
+    them when fewer than five lie there); only the gaps are filled, valid
+    samples stay as measured. With fewer than five valid samples in all the
+    interpolating cubic spline is used.
 
     A sample counts as missing when any of its columns is NaN. Runs at the
     start or end are filled by the spline's extrapolation, under the same
@@ -111,15 +115,18 @@ def bridge_gaps(data: ArrayLike, /, *, max_gap: int) -> tuple[NDArray[np.float64
         raise ValueError(f"expected at least 2 valid samples, found {valid.size}")
     short = [g for g in gaps if g.length <= max_gap]
     too_long = [g for g in gaps if g.length > max_gap]
-    if short:
-        index = np.concatenate([np.arange(g.start, g.stop + 1) for g in short])
-        if valid.size < _SMOOTHING_MIN_SAMPLES:
-            flat[index] = CubicSpline(valid, flat[valid], axis=0, extrapolate=True)(index)
-        else:
-            at = valid.astype(np.float64)
-            for column in range(flat.shape[1]):
-                spline = make_smoothing_spline(at, flat[valid, column])
-                flat[index, column] = spline(index.astype(np.float64))
+    measured = flat.copy()
+    for g in short:
+        index = np.arange(g.start, g.stop + 1)
+        near = valid[(valid >= g.start - _SMOOTHING_REACH) & (valid <= g.stop + _SMOOTHING_REACH)]
+        if near.size < _SMOOTHING_MIN_SAMPLES:
+            near = valid
+        if near.size < _SMOOTHING_MIN_SAMPLES:
+            flat[index] = CubicSpline(near, measured[near], axis=0, extrapolate=True)(index)
+            continue
+        for column in range(flat.shape[1]):
+            spline = make_smoothing_spline(near.astype(np.float64), measured[near, column])
+            flat[index, column] = spline(index.astype(np.float64))
     return flat.reshape(x.shape), too_long
 
 
