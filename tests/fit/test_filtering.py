@@ -96,3 +96,24 @@ def test_residual_analysis_of_noise_free_data_keeps_the_signal():
     x = np.sin(2 * np.pi * 4.0 * t)
     analysis = residual_analysis(x, fs)
     assert analysis.cutoff_hz > 4.0
+
+
+def test_a_gap_in_noisy_data_is_bridged_by_the_trend_not_by_the_noise():
+    # 20 noisy trajectories with a 2-sample gap: the interpolating spline passes through
+    # the neighbours' noise and carries it into the gap; the GCV smoothing spline does not.
+    from scipy.interpolate import CubicSpline
+
+    t = np.arange(60, dtype=float)
+    truth = 0.5 * np.sin(2 * np.pi * t / 60.0)
+    ours, interpolating = [], []
+    for seed in range(20):
+        x = truth + np.random.default_rng(seed).normal(0.0, 0.01, t.size)
+        x[30:32] = np.nan
+        filled, _ = bridge_gaps(x, max_gap=3)
+        valid = ~np.isnan(x)
+        ours.append(filled[30:32] - truth[30:32])
+        interpolating.append(CubicSpline(t[valid], x[valid])(t[30:32]) - truth[30:32])
+        np.testing.assert_array_equal(filled[valid], x[valid])  # measured samples untouched
+    rms = np.sqrt(np.mean(np.square(ours)))
+    assert rms < 0.7 * np.sqrt(np.mean(np.square(interpolating)))
+    assert rms < 0.01  # below the noise itself
