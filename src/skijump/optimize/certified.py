@@ -69,14 +69,15 @@ _EDGE_FIXED = np.array([
     for axis in range(3) for pair in product((-1.0, 1.0), repeat=2)
 ])
 _VERTICES = 32  # 8 corners + 12 edges × 2 planes
+_ONES = np.ones(3)
 # The angles kept when θ_k is eliminated, and y → θ for them (row k filled in per stage).
 _FREE = tuple(np.array([i for i in range(4) if i != k]) for k in range(4))
 _SELECT = tuple(np.eye(4)[:, free] for free in _FREE)
 
 
 def _dot(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Row-wise a·b over the last axis (einsum: a sum over a last axis of 3 is slow)."""
-    return np.einsum("...i,...i->...", a, b)
+    """Row-wise a·b over a last axis of 3 (a matmul: sum and einsum are slow on it)."""
+    return (a * b) @ _ONES
 
 
 @functools.lru_cache(maxsize=64)
@@ -159,7 +160,8 @@ class RemainderBound:
     Attributes: ``drag_factor`` .. ``normal_offset`` α1, β1, c1, α2, β2, c2 of
     the stage (:class:`~skijump.optimize.stage.StageProgram`); ``phase_matrix``
     P (4, 3); ``area_weights`` S (4,) [m²]; ``force_hessian_pos`` H₊ and
-    ``force_hessian_neg`` H₋, (3, 3), positive semidefinite [N per unit y²].
+    ``force_hessian_neg`` H₋, (3, 3), positive semidefinite [N per unit y²];
+    ``area_max`` ΣS [m²], the most |A_r| can be.
     """
 
     drag_factor: float
@@ -172,6 +174,7 @@ class RemainderBound:
     area_weights: NDArray[np.float64]
     force_hessian_pos: NDArray[np.float64]
     force_hessian_neg: NDArray[np.float64]
+    area_max: float
 
     @classmethod
     def from_program(cls, program: StageProgram,
@@ -191,6 +194,7 @@ class RemainderBound:
             area_weights=np.abs(program.frontal_area_m2),
             force_hessian_pos=force_jacobian.T @ pos @ force_jacobian,
             force_hessian_neg=force_jacobian.T @ neg @ force_jacobian,
+            area_max=float(np.abs(program.frontal_area_m2).sum()),
         )
 
     def force_range(self, force_centre: NDArray[np.float64],
@@ -218,7 +222,7 @@ class RemainderBound:
         """
         a1, b1, a2, b2 = self.drag_factor, self.friction_factor, self.lift_factor, \
             self.force_factor
-        area_half = float(self.area_weights.sum())
+        area_half = self.area_max
         force_mid, force_half = 0.5 * (force_hi + force_lo), 0.5 * (force_hi - force_lo)
         cross = a1 * b1 + a2 * b2
         k_mid = a2 * self.normal_offset - a1 * self.along_offset + cross * force_mid
@@ -257,9 +261,11 @@ def _eliminated(momentum_coefficients: NDArray[np.float64],
     against the reduced box and few sub-boxes miss it. Without any width,
     the largest |w_k|.
     """
-    weight = np.abs(momentum_coefficients)
-    sweep = np.where(weight >= 0.25 * weight.max(), weight * box_width_rad, 0.0)
-    return int(np.argmax(sweep)) if sweep.max() > 0 else int(np.argmax(weight))
+    weight = np.abs(momentum_coefficients).tolist()
+    smallest = 0.25 * max(weight)
+    sweep = [w * d if w >= smallest else 0.0 for w, d in zip(weight, box_width_rad.tolist(),
+                                                              strict=True)]
+    return sweep.index(max(sweep)) if max(sweep) > 0 else weight.index(max(weight))
 
 
 class _Reduced:
