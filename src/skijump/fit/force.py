@@ -432,7 +432,8 @@ def fit_along_path(samples: ForceSamples, /) -> ForceFitReport:
     in θ3, θ4 whose level lines cross the path). It asks of the samples only
     what one take-off's path determines: F along the path. Off the path it
     neither rises nor falls across it, so the optimizer cannot draw on
-    values the data never constrained.
+    values the data never constrained. Pooled sessions share one direction:
+    when their paths differ, the two-variable fits are determined better.
 
     Returns
     -------
