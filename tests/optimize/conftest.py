@@ -74,3 +74,14 @@ def exhaustive_best(program, points_per_axis=(48, 48, 24)):
     theta[:, k] = prev[k] - (theta[:, free] - prev[free]) @ w[free] / w[k]
     theta = theta[(theta[:, k] >= lower[k]) & (theta[:, k] <= upper[k])]
     return float(np.sqrt(program.speed_squared(theta)).max()) if theta.size else -np.inf
+
+
+def assert_not_beaten(solution, stage, best_mps):
+    """No feasible point's speed ``best_mps`` beats stage ``stage`` beyond what is proved.
+
+    The proof: v + gap bounds every feasible speed (rounding aside); the bar: v is
+    within the tolerance 1e-6 m/s of it.
+    """
+    v, gap = solution.speed_mps[stage], solution.optimality_gap_mps[stage]
+    assert v + gap >= best_mps - 1e-12, f"stage {stage}: a feasible point beats the bound"
+    assert v >= best_mps - 1e-6, f"stage {stage}: a feasible point beats it by > 1e-6 m/s"

@@ -7,7 +7,7 @@ import logging
 
 import numpy as np
 import pytest
-from conftest import exhaustive_best, perturbed, stage_programs
+from conftest import assert_not_beaten, exhaustive_best, perturbed, stage_programs
 
 from skijump.core.records import ForceCoefficients
 from skijump.optimize import solve
@@ -142,7 +142,7 @@ def test_certified_proves_every_stage_of_an_ill_conditioned_force(ill_conditione
         theta = solution.posture_rad[j]
         assert np.all(theta >= program.lower_rad) and np.all(theta <= program.upper_rad)
         best = exhaustive_best(program, (64, 64, 32))
-        assert solution.speed_mps[j] >= best - 1e-9, f"stage {j}: a feasible point beats it"
+        assert_not_beaten(solution, j, best)
         assert solution.speed_mps[j] - best < 0.05, f"stage {j}: far above every grid point"
 
 
@@ -157,7 +157,7 @@ def test_certified_proves_a_fitted_sample_session():
     assert np.all(solution.optimality_gap_mps <= 1e-6)
     assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
     for j, program in enumerate(stage_programs(problem, solution), start=1):
-        assert solution.speed_mps[j] >= exhaustive_best(program, (32, 32, 16)) - 1e-9
+        assert_not_beaten(solution, j, exhaustive_best(program, (32, 32, 16)))
 
 
 def test_a_search_out_of_budget_reports_its_gap_and_warns(ill_conditioned_problem, caplog):

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import exhaustive_best, perturbed, stage_programs
+from conftest import assert_not_beaten, exhaustive_best, perturbed, stage_programs
 
 from skijump.core.settings import MomentumModel, SolverMethod, StageBox
 from skijump.errors import OptimizeError
@@ -28,7 +28,7 @@ def test_certified_is_the_global_optimum_of_every_stage(paper_problem, seed):
         assert np.all(theta >= program.lower_rad) and np.all(theta <= program.upper_rad)
         best = exhaustive_best(program)
         achieved = solution.speed_mps[j]
-        assert achieved >= best - 1e-9, f"stage {j}: a feasible point beats the 'optimum'"
+        assert_not_beaten(solution, j, best)
         assert achieved - best < 2e-3, f"stage {j}: far above every grid point"
 
 
@@ -40,7 +40,7 @@ def test_certified_is_global_with_the_exact_momentum(paper_problem):
     assert np.all(solution.optimality_gap_mps <= 1e-6)
     assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
     for j, program in enumerate(stage_programs(problem, solution), start=1):
-        assert solution.speed_mps[j] >= exhaustive_best(program, (32, 32, 16)) - 1e-9
+        assert_not_beaten(solution, j, exhaustive_best(program, (32, 32, 16)))
 
 
 def test_certified_of_a_box_that_is_one_point(paper_problem):
