@@ -26,8 +26,12 @@ Method
    the tolerance are discarded; the rest are split, all together, level by
    level (numpy over the boxes of a level). The best value is the exact v²
    at every box's vertices, all feasible points.
-4. *Polish.* The answer's eliminated angle is recomputed from the other three
-   and clipped into its box, so the constraint holds to rounding.
+4. *Polish.* When the bound is above the best vertex found (an optimum
+   inside a face or edge, found to the tolerance), SLSQP climbs from that
+   vertex in the reduced coordinates, where box and slab are linear; the
+   better point is kept. The answer's eliminated angle is recomputed from
+   the other three and clipped into its box, so the constraint holds to
+   rounding.
 
 The proof is the bound: when no box is left, every discarded box's bound,
 and hence the global maximum, is within ``tolerance_mps`` of the returned
@@ -46,6 +50,7 @@ from itertools import product
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import minimize
 
 from skijump.optimize.model import SEGMENT_DIRECTION_MATRIX, SEGMENT_DIRECTION_OFFSET
 from skijump.optimize.stage import StageProgram
@@ -328,6 +333,30 @@ class _Reduced:
         gradient = k_area[..., None] * d_area + k_force[..., None] * d_force
         return u1 * u1 + u2 * u2, gradient, force, d_force
 
+    def polish(self, q: float, y: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        """A local climb (SLSQP) from a feasible y with v² = q; the better of the two.
+
+        In the reduced coordinates the box and the slab are linear
+        inequalities, so every point SLSQP returns that keeps to them (checked,
+        after clipping into the box) meets the constraint exactly.
+        """
+        def objective(point: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+            value, gradient, _, _ = self.evaluate(point)
+            return -float(value), -gradient
+
+        low, high = float(self._planes[0]), float(self._planes[1])
+        result = minimize(objective, y, jac=True, method="SLSQP",
+                          bounds=list(zip(self.lower, self.upper, strict=True)),
+                          constraints=[{"type": "ineq", "fun": lambda p: p @ self.a - low,
+                                        "jac": lambda p: self.a},
+                                       {"type": "ineq", "fun": lambda p: high - p @ self.a,
+                                        "jac": lambda p: -self.a}],
+                          options={"ftol": 1e-15, "maxiter": 50})
+        climbed = np.clip(result.x, self.lower, self.upper)
+        inside = low - self._slab_tol <= climbed @ self.a <= high + self._slab_tol
+        value = float(self.evaluate(climbed)[0])
+        return (value, climbed) if inside and value > q else (q, y)
+
     def vertices(self, centre: NDArray[np.float64],
                  half: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Candidate vertices δ of (centre ± half) ∩ slab, shape ``(n, 32, 3)``, and which are.
@@ -444,6 +473,8 @@ def solve_certified(program: StageProgram, *,
             break
         centre, half = _split(centre, half, _PIECES)
     upper = max(closed_bound, open_bound, best_q)
+    if upper > best_q:  # the optimum is not a vertex found: climb to it from the best one
+        best_q, best_y = reduced.polish(best_q, best_y)
     theta = np.clip(reduced.posture(best_y), program.lower_rad, program.upper_rad)
     gap = float(np.sqrt(upper) - np.sqrt(best_q))
     if exhausted and gap > tolerance_mps:
