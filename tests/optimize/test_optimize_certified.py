@@ -189,3 +189,25 @@ def test_every_stage_of_the_worked_example_is_proved_on_its_whole_box(paper_prob
     solution = solve(paper_problem)
     for program in stage_programs(paper_problem, solution):
         assert solve_certified(program).boxes == 1
+
+
+def test_an_optimum_inside_the_box_is_polished_to_the_peak(paper_problem):
+    # F peaks inside the (θ3, θ4) box, so v does too: no vertex of any box is the optimum,
+    # and the search alone finds it only to the tolerance; the polish climbs the rest.
+    program = stage_programs(paper_problem, solve(paper_problem))[4]
+    knee, hip = (program.lower_rad[1:3] + program.upper_rad[1:3]) / 2
+    k = 2e4  # N/rad², F = 4000 − k[(θ3 − knee)² + (θ4 − hip)²]
+    peaked = dataclasses.replace(program, force=ForceCoefficients(
+        -k, 2 * k * knee, -k, 2 * k * hip, 0.0, 4000.0 - k * (knee**2 + hip**2)))
+    optimum = solve_certified(peaked)
+    assert optimum.gap_mps <= 1e-6
+    theta = optimum.posture_rad
+    assert 0.1 < (theta[1] - peaked.lower_rad[1]) / (peaked.upper_rad[1] - peaked.lower_rad[1]) \
+        < 0.9  # inside
+    v = float(np.sqrt(peaked.speed_squared(theta)))
+    assert v >= exhaustive_best(peaked, (64, 64, 32)) - 1e-12
+    # a stationary point of v² on the constraint: the gradient is normal to it (θ5 at a bound)
+    _, gradient = peaked.speed_squared_and_gradient(theta)
+    w = peaked.momentum_coefficients
+    tangential = gradient[:3] - (gradient[:3] @ w[:3]) / (w[:3] @ w[:3]) * w[:3]
+    assert np.linalg.norm(tangential) < 1e-6 * np.linalg.norm(gradient)
