@@ -114,7 +114,8 @@ class SegmentParameters:
         ):
             value = np.array(getattr(self, name), dtype=np.float64)
             if value.shape != shape:
-                raise ValueError(f"SegmentParameters.{name}: expected shape {shape}, got {value.shape}")
+                raise ValueError(f"SegmentParameters.{name}: expected shape {shape}, "
+                                 f"got {value.shape}")
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"SegmentParameters.{name}: expected finite values, got {value}")
             value.setflags(write=False)

@@ -400,7 +400,15 @@ class Kinematics:
 
     ``posture_rad`` (n, 4) θ2..θ5; ``com_m`` (n, 2) and ``com_velocity_mps`` (n, 2)
     in the table frame; ``force_n`` (n,) the normal force resampled to the film
-    (NaN outside the log); ``position_m`` (n, 9, 2) the filtered landmarks.
+    (NaN outside the log); ``position_m`` (n, 9, 2) the landmarks, fitted frame
+    by frame as a rigid chain on the film's segment lengths, then low-passed.
+
+    ``com_velocity_mps`` is, over the take-off and the first 0.1 s of flight,
+    the plate's impulse (with friction, drag, lift and gravity) integrated and
+    fitted to the filmed centre of mass; outside that window, or when the
+    forces disagree with the film, the low-passed film differentiated
+    (:mod:`skijump.fit.impulse`; ``FitResult.sources["com_velocity_mps"]``
+    says which).
     """
 
     frame: NDArray[np.int64]

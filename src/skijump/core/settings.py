@@ -462,8 +462,9 @@ def parse_optimize(reader: TableReader | None, *, resolved: bool = False,
                                           "trunk = ..., head = ..., upper_arm = ..., "
                                           "forearm = ...} in kg*m^2 for explicit inertias")
         if resolved:
-            raise reader.error("inertia", f"expected explicit inertias {{{', '.join(INERTIA_KEYS)}}} "
-                                          f"in kg*m^2, found {inertia.value!r}")
+            raise reader.error("inertia", f"expected explicit inertias "
+                                          f"{{{', '.join(INERTIA_KEYS)}}} in kg*m^2, "
+                                          f"found {inertia.value!r}")
     settings = OptimizeSettings(
         method=reader.choice("method", SolverMethod, SolverMethod.CERTIFIED),
         grid_step_deg=reader.number("grid_step_deg", 0.5, positive=True, maximum=10.0),

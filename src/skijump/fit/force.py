@@ -271,7 +271,8 @@ def choose_six(knee_rad: ArrayLike, hip_rad: ArrayLike, force_n: ArrayLike | Non
     The condition number alone puts the six at the ends of the path, where
     nothing holds the quadratic between them: on the sample sessions the
     interpolant then missed the other samples by 45–240 % RMS, against
-    8–22 % for ``HELD_OUT`` (docs/fit.md).
+    8–22 % for ``HELD_OUT`` (measured when this was written, on the
+    sample sessions of that day).
     """
     rows = design_matrix(knee_rad, hip_rad)
     k = rows.shape[0]
