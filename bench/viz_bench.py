@@ -7,7 +7,9 @@ The synthetic session is the jump of the viz tests; its film is written here
 with film-grain noise, so JPEG re-encoding costs what a real film costs rather
 than what a flat grey frame costs. With ``--session`` the session is read,
 fitted and optimised first (not timed). Imports and building the records are
-not timed; decoding, re-encoding, logging and writing the file are.
+not timed; decoding, re-encoding, logging and writing the file are. Wall time
+and CPU time of all threads are printed: on a machine shared with other jobs
+the CPU time moves less than the wall time.
 """
 
 from __future__ import annotations
@@ -74,25 +76,29 @@ def main() -> None:
         frames = int(np.count_nonzero(scene.view.video_index >= 0))
         video = session.video
         size = (0, 0) if video is None else (video.width_px, video.height_px)
-        timings = {"build_scene": [], "write_recording": [], "write_posture_png": []}
+        steps = {
+            "build_scene": lambda: build_scene(session, fit, solution),
+            "write_recording": lambda: write_recording(root / "recording.rrd", session, fit,
+                                                       solution),
+            "write_posture_png": lambda: write_posture_png(root / "posture.png", session, fit,
+                                                           solution),
+        }
+        wall: dict[str, list[float]] = {name: [] for name in steps}
+        cpu: dict[str, list[float]] = {name: [] for name in steps}
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            build_scene(session, fit, solution)
-            t1 = time.perf_counter()
-            write_recording(root / "recording.rrd", session, fit, solution)
-            t2 = time.perf_counter()
-            write_posture_png(root / "posture.png", session, fit, solution)
-            t3 = time.perf_counter()
-            timings["build_scene"].append(t1 - t0)
-            timings["write_recording"].append(t2 - t1)
-            timings["write_posture_png"].append(t3 - t2)
+            for name, step in steps.items():
+                t0, c0 = time.perf_counter(), time.process_time()
+                step()
+                wall[name].append(time.perf_counter() - t0)
+                cpu[name].append(time.process_time() - c0)
         megabytes = (root / "recording.rrd").stat().st_size / 1e6
     print(f"{session.session_id}: {scene.frame.shape[0]} film frames, {frames} with video "
           f"{size[0]}x{size[1]} (logged at scale {scene.view.image_scale:.2f}), "
           f"recording {megabytes:.1f} MB")
-    for name, values in timings.items():
+    for name, values in wall.items():
         print(f"  {name:18s} first {values[0]:.3f} s, best {min(values):.3f} s, "
-              f"median {np.median(values):.3f} s of {args.repeat}")
+              f"median {np.median(values):.3f} s of {args.repeat}; "
+              f"CPU (all threads) median {np.median(cpu[name]):.3f} s")
 
 
 if __name__ == "__main__":
