@@ -10,7 +10,9 @@ Methods: ``certified`` (skijump's default), the paper's ``grid`` at 1°, 0.5°,
 from the box centre. For each it reports
 
 - the median wall and CPU time of a full 9-stage solve (each method on its
-  own trajectory, NP(j) starting from its own NP(j−1));
+  own trajectory, NP(j) starting from its own NP(j−1)); the fast methods take
+  turns, problem by problem and repeat by repeat, so that load from other
+  jobs falls on all of them alike;
 - per stage, v against certified's v: the worst shortfall, the most above,
   and how many stages beat certified by over 1e-6 m/s while meeting (3.11)
   to 1e-9 (the bar: none). Every method is run on the *same* stage
@@ -161,27 +163,52 @@ def _stage_programs(problem: TakeoffProblem):
     return programs, solution.speed_mps[1:], float(solution.optimality_gap_mps.max())
 
 
+def _time_solves(all_methods: dict[str, StageSolve], problems: list[TakeoffProblem], *,
+                 repeats: int, fine_problems: int, slow: tuple[str, ...]):
+    """Wall and CPU seconds of full solves per method.
+
+    The fast methods take turns on each problem and repeat (round robin), so
+    that a burst of load from other jobs on a shared machine falls on all of
+    them alike; the slow grids run once per problem afterwards.
+    """
+    times = {name: ([], []) for name in all_methods}
+
+    def one(name: str, problem: TakeoffProblem) -> None:
+        solver = _as_stage_solver(all_methods[name])
+        start, cpu_start = time.perf_counter(), time.process_time()
+        solve_stages(problem, solver, method=SolverMethod.CERTIFIED)
+        times[name][0].append(time.perf_counter() - start)
+        times[name][1].append(time.process_time() - cpu_start)
+
+    fast = [name for name in all_methods if not name.startswith(slow)]
+    for problem in problems:
+        for _ in range(repeats):
+            for name in fast:
+                one(name, problem)
+    for name in all_methods:
+        if name.startswith(slow):
+            for problem in problems[:fine_problems]:
+                one(name, problem)
+    return times
+
+
 def _bench(all_methods: dict[str, StageSolve], problems: list[TakeoffProblem], *,
            repeats: int, fine_problems: int, slow: tuple[str, ...]) -> list[dict]:
     """One row per method: times, shortfall against certified, (3.11) residuals."""
     stage_sets = [_stage_programs(p) for p in problems]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        times = _time_solves(all_methods, problems, repeats=repeats,
+                             fine_problems=fine_problems, slow=slow)
     rows = []
     for name, stage_solve in all_methods.items():
         count = fine_problems if name.startswith(slow) else len(problems)
         if count == 0:
             continue
-        reps = 1 if name.startswith(slow) else repeats
-        times, cpu_times, residual, lowest, highest, beats = [], [], 0.0, np.inf, -np.inf, 0
+        residual, lowest, highest, beats = 0.0, np.inf, -np.inf, 0
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            for problem, (programs, best, _) in zip(problems[:count], stage_sets[:count],
-                                                    strict=True):
-                solver = _as_stage_solver(stage_solve)
-                for _ in range(reps):
-                    start, cpu_start = time.perf_counter(), time.process_time()
-                    solve_stages(problem, solver, method=SolverMethod.CERTIFIED)
-                    times.append(time.perf_counter() - start)
-                    cpu_times.append(time.process_time() - cpu_start)
+            for programs, best, _ in stage_sets[:count]:
                 for program, v_best in zip(programs, best, strict=True):
                     theta = stage_solve(program)
                     v = float(np.sqrt(program.speed_squared(theta)))
@@ -189,11 +216,11 @@ def _bench(all_methods: dict[str, StageSolve], problems: list[TakeoffProblem], *
                     lowest, highest = min(lowest, v - v_best), max(highest, v - v_best)
                     beats += (v > v_best + 1e-6) and r <= 1e-9  # the bar: never happens
                     residual = max(residual, r)
-        rows.append({"name": name, "problems": count, "wall": statistics.median(times),
-                     "cpu": statistics.median(cpu_times), "lowest": lowest, "highest": highest,
-                     "beats": beats, "stages": sum(len(s[0]) for s in stage_sets[:count]),
-                     "residual": residual,
-                     "gap": max(s[2] for s in stage_sets[:count])})
+        rows.append({"name": name, "problems": count, "wall": statistics.median(times[name][0]),
+                     "cpu": statistics.median(times[name][1]), "lowest": lowest,
+                     "highest": highest, "beats": beats,
+                     "stages": sum(len(s[0]) for s in stage_sets[:count]),
+                     "residual": residual, "gap": max(s[2] for s in stage_sets[:count])})
     return rows
 
 
