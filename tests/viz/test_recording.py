@@ -10,6 +10,7 @@ from viz_synthetic import FRAMES, OPTIMAL_FINAL_DEG, TAKEOFF_START_FRAME
 
 from skijump.errors import ConfigError, DataFileError
 from skijump.viz import recording, write_recording
+from skijump.viz.scene import build_scene
 
 ENTITIES = {
     "/film/video", "/film/filmed/bones", "/film/filmed/joints", "/film/optimal/bones",
@@ -61,7 +62,7 @@ def test_recording_holds_every_entity_and_a_blueprint(rrd):
 
 def test_every_film_frame_is_logged_on_both_timelines(rrd):
     _, temporal, _ = read_rrd(rrd)
-    video = temporal["/film/video"]
+    video = [b for b in temporal["/film/video"] if "EncodedImage:blob" in b.schema.names]
     assert sum(b.num_rows for b in video) == FRAMES
     frames = np.sort(column(video, "frame").to_numpy())
     assert frames.tolist() == list(range(FRAMES))
@@ -71,6 +72,17 @@ def test_every_film_frame_is_logged_on_both_timelines(rrd):
     assert sum(b.num_rows for b in temporal["/film/filmed/joints"]) == FRAMES
     blob = column(video, "EncodedImage:blob")[0].as_py()[0]  # one blob per row
     assert bytes(blob[:2]) == b"\xff\xd8"  # JPEG
+
+
+def test_film_and_figures_carry_the_follow_shift(rrd, records):
+    scene = build_scene(*records)
+    _, temporal, _ = read_rrd(rrd)
+    for path in ("/film/video", "/film/filmed", "/film/optimal"):
+        batches = [b for b in temporal[path] if "Transform3D:translation" in b.schema.names]
+        frames = column(batches, "frame").to_numpy()
+        shift = np.array(column(batches, "Transform3D:translation").to_pylist())[:, 0, :2]
+        rows = np.searchsorted(scene.frame, frames)
+        assert shift == pytest.approx(scene.follow_shift_px[rows])
 
 
 def test_optimal_knee_at_the_last_stage_is_the_solution(rrd, records):

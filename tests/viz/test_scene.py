@@ -40,6 +40,20 @@ def test_optimal_figure_stands_on_the_filmed_ankle_with_the_final_posture(record
     assert np.isnan(scene.optimal_px[:, LANDMARKS.index("ski_tip")]).all()  # skis drawn once
 
 
+def test_film_view_follows_the_ankle_and_frames_the_figures_on_the_table(records):
+    session, fit, solution = records
+    scene = build_scene(session, fit, solution)
+    edge = TAKEOFF_END_FRAME
+    followed = scene.filmed_px[:, ANKLE] + scene.follow_shift_px
+    assert followed == pytest.approx(np.broadcast_to(scene.filmed_px[edge, ANKLE], (40, 2)))
+    assert scene.follow_shift_px[edge] == pytest.approx([0.0, 0.0])
+    x0, y0, x1, y1 = scene.focus_px
+    on_table = scene.filmed_px[TAKEOFF_START_FRAME:edge + 1] + scene.follow_shift_px[
+        TAKEOFF_START_FRAME:edge + 1, np.newaxis]
+    assert np.all((on_table[..., 0] > x0) & (on_table[..., 0] < x1))
+    assert np.all((on_table[..., 1] > y0) & (on_table[..., 1] < y1))
+
+
 def test_optimal_posture_follows_the_stages_in_takeoff_time(records):
     session, fit, solution = records
     scene = build_scene(session, fit, solution)

@@ -16,8 +16,10 @@ Entity paths (every one under a view of the default blueprint):
 ==============================================  =============================================
 
 Timelines: ``takeoff_time`` (duration, 0 at take-off start) and ``frame`` (film
-frame number). The optimal curves are logged at the stages, with a marker at
-each.
+frame number). The film view follows the jumper: ``film/video``, ``film/filmed`` and
+``film/optimal`` carry a translation per film frame (``Scene.follow_shift_px``) that holds
+the filmed ankle still, so the film slides behind the figures. The optimal curves are
+logged at the stages, with a marker at each.
 """
 
 from __future__ import annotations
@@ -232,9 +234,18 @@ def blueprint(scene: Scene) -> rrb.Blueprint:
     )
 
 
+def _log_follow(rec: rr.RecordingStream, scene: Scene, *, video: bool, strict: bool) -> None:
+    """Shift the film and both figures so that the film view follows the jumper."""
+    shift = np.column_stack([scene.follow_shift_px, np.zeros(scene.frame.shape[0])])
+    for path in ("film/video",) * video + ("film/filmed", "film/optimal"):
+        rec.send_columns(path, indexes=_indexes(scene),
+                         columns=rr.Transform3D.columns(translation=shift), strict=strict)
+
+
 def log_scene(rec: rr.RecordingStream, scene: Scene, *, strict: bool = False) -> int:
     """Log everything of ``scene`` to ``rec``; returns the number of film frames with an image."""
     frames = _log_video(rec, scene, strict)
+    _log_follow(rec, scene, video=frames > 0, strict=strict)
     radius = max(1.0, 0.004 * scene.focus_size_px)
     _send_figure(rec, "film/filmed", scene.filmed_px, scene, FILMED_RGB, radius=radius,
                  labels=True, strict=strict)

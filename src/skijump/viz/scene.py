@@ -83,9 +83,13 @@ class Scene:
     Points are in :data:`~skijump.core.body.LANDMARKS` order, shape ``(n, 9, 2)``;
     NaN where a point is unknown. ``*_px`` are film-view pixels (y down);
     ``*_body_m`` are metres in the ski's frame with the ankle at the origin (y up).
-    Times on ``takeoff_time_s`` are 0 at take-off start. ``focus_px`` is the
-    region ``(x0, y0, x1, y1)`` of the film view where both figures move during
-    take-off, with a margin.
+    Times on ``takeoff_time_s`` are 0 at take-off start.
+
+    The film view follows the jumper: at each frame the film and both figures
+    are shifted by ``follow_shift_px`` (n, 2), which holds the filtered ankle
+    where it is at the edge, so the figures stay put while the film slides
+    behind them. ``focus_px`` is the region ``(x0, y0, x1, y1)`` of the shifted
+    view that both figures fill during take-off, with a margin.
     """
 
     session_id: str
@@ -108,6 +112,7 @@ class Scene:
     edge_index: int
     filmed_final_velocity_mps: NDArray[np.float64]
     filmed_final_posture_rad: NDArray[np.float64]
+    follow_shift_px: NDArray[np.float64]
     focus_px: tuple[float, float, float, float]
 
     @property
@@ -184,18 +189,30 @@ def _film_view(session: Session, fit: FitResult, figures_m: NDArray[np.float64])
     return FilmView(matrix, size, scale, video, index), filmed_px
 
 
+def _follow_shift(anchor_px: NDArray[np.float64], edge: int) -> NDArray[np.float64]:
+    """Per-frame shift [px] that holds ``anchor_px`` (n, 2) where it is at frame ``edge``.
+
+    Frames without an anchor take the nearest known shift (zero when none is known).
+    """
+    shift = anchor_px[edge] - anchor_px
+    ok = np.all(np.isfinite(shift), axis=1)
+    if not np.any(ok):
+        return np.zeros_like(anchor_px)
+    rows = np.arange(anchor_px.shape[0])
+    return np.column_stack([np.interp(rows, rows[ok], shift[ok, i]) for i in range(2)])
+
+
 def _focus(points_px: NDArray[np.float64], size_px: tuple[int, int], *,
            margin: float = 0.35) -> tuple[float, float, float, float]:
-    """Where the figures move, widened by ``margin`` × their height, kept on the view."""
+    """Where the figures are, widened by ``margin`` × their extent (the whole view if nowhere)."""
     p = points_px.reshape(-1, 2)
     p = p[np.all(np.isfinite(p), axis=1)]
-    width, height = size_px
     if p.shape[0] == 0:
+        width, height = size_px
         return 0.0, 0.0, float(width), float(height)
     low, high = p.min(axis=0), p.max(axis=0)
     pad = margin * max(float(np.max(high - low)), 1.0)
-    return (max(0.0, low[0] - pad), max(0.0, low[1] - pad),
-            min(float(width), high[0] + pad), min(float(height), high[1] + pad))
+    return low[0] - pad, low[1] - pad, high[0] + pad, high[1] + pad
 
 
 def build_scene(session: Session, fit: FitResult, solution: StagedSolution) -> Scene:
@@ -262,9 +279,10 @@ def build_scene(session: Session, fit: FitResult, solution: StagedSolution) -> S
     final_posture = np.array([np.interp(end, takeoff_time, kin.posture_rad[:, i])
                               for i in range(len(POSTURE_KEYS))])
     edge = int(np.argmin(np.abs(takeoff_time - end)))
-    on_film = takeoff_time <= end
-    focus = _focus(np.concatenate([filmed_px[on_film], optimal_px[on_film]], axis=1),
-                   view.size_px)
+    follow = _follow_shift(apply_homography(view.table_to_view, ankle), edge)
+    on_table_film = (takeoff_time >= 0.0) & (takeoff_time <= end)
+    figures = np.concatenate([filmed_px, optimal_px], axis=1) + follow[:, np.newaxis, :]
+    focus = _focus(figures[on_table_film], view.size_px)
     return Scene(
         session_id=session.session_id,
         frame=kin.frame,
@@ -286,5 +304,6 @@ def build_scene(session: Session, fit: FitResult, solution: StagedSolution) -> S
         edge_index=edge,
         filmed_final_velocity_mps=final_velocity,
         filmed_final_posture_rad=final_posture,
+        follow_shift_px=follow,
         focus_px=focus,
     )
