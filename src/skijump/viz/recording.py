@@ -57,6 +57,7 @@ _FILMED_DARK = (190, 90, 0)
 _OPTIMAL_LIGHT = (140, 215, 255)
 _OPTIMAL_DARK = (0, 100, 190)
 _MEASURED_RGB = (160, 160, 160)
+_PANEL_RGBA = (25, 25, 25, 220)
 
 _BONE_INDEX = np.array([[LANDMARKS.index(a), LANDMARKS.index(b)] for a, b in BONES])
 
@@ -123,12 +124,20 @@ def _log_video(rec: rr.RecordingStream, scene: Scene, strict: bool) -> int:
 
 
 def _legend(rec: rr.RecordingStream, path: str, at: tuple[float, float], step: float,
-            radius: float, strict: bool) -> None:
+            radius: float, strict: bool, *, panel: bool = False) -> None:
+    """Two labelled dots; ``panel`` puts a dark patch behind them, for a light film."""
     x, y = at
     rec.log(path, rr.Points2D([[x, y], [x, y + step]], colors=[FILMED_RGB, OPTIMAL_RGB],
                               radii=[radius], labels=["filmed", "optimal"], show_labels=True,
                               draw_order=40.0),
             static=True, strict=strict)
+    if panel:  # a short, thick line is a filled box: the labels' colours on dark, not grey
+        middle = y + 0.55 * step
+        rec.log(f"{path}/panel", rr.LineStrips2D([[[x - 0.4 * step, middle],
+                                                   [x + 0.4 * step, middle]]],
+                                                 colors=[_PANEL_RGBA], radii=[1.2 * step],
+                                                 draw_order=39.0),
+                static=True, strict=strict)
 
 
 def _series(rec: rr.RecordingStream, path: str, time_s: NDArray[np.float64],
@@ -253,7 +262,8 @@ def log_scene(rec: rr.RecordingStream, scene: Scene, *, strict: bool = False) ->
                  labels=False, strict=strict)
     x0, y0, _, _ = scene.focus_px
     step = 0.06 * scene.focus_size_px  # room for the label under each dot
-    _legend(rec, "film/legend", (x0 + step, y0 + step), step, 1.5 * radius, strict)
+    _legend(rec, "film/legend", (x0 + 1.6 * step, y0 + 1.4 * step), step, 1.5 * radius, strict,
+            panel=True)
     flip = np.array([1.0, -1.0])  # the viewer's 2-D y points down; the body frame's up
     _send_figure(rec, "posture/filmed", scene.filmed_body_m * flip, scene, FILMED_RGB,
                  radius=0.012, labels=False, strict=strict)
