@@ -105,11 +105,13 @@ def draw_posture(scene: Scene, *, size_px: int = STILL_SIZE_PX) -> NDArray[np.ui
     frame = None
     if view.video is not None and view.video_index[edge] >= 0:
         frame = read_frame(view.video, int(view.video_index[edge]), scale=view.image_scale)
+    image: NDArray[np.uint8]
     if frame is None:
         image = np.full((size[1], size[0], 3), PLAIN_BGR, dtype=np.uint8)
     else:
-        image = cv2.warpAffine(frame, to_still, size, flags=cv2.INTER_LINEAR,
-                               borderMode=cv2.BORDER_CONSTANT, borderValue=PLAIN_BGR)
+        image = np.asarray(cv2.warpAffine(frame, to_still, size, flags=cv2.INTER_LINEAR,
+                                          borderMode=cv2.BORDER_CONSTANT,
+                                          borderValue=PLAIN_BGR), dtype=np.uint8)
     unit = size_px / 800.0
     thickness = max(2, int(round(3 * unit)))
     for points, rgb in ((filmed, FILMED_RGB), (optimal, OPTIMAL_RGB)):
