@@ -106,7 +106,7 @@ def solve_stages(problem: TakeoffProblem, stage_solver: StageSolver, *,
         residual[j] = program.residual(optimum.posture_rad)
         gap[j] = optimum.gap_mps
     return StagedSolution(
-        time_s=np.arange(n + 1) * problem.stage_duration_s,
+        time_s=np.arange(n + 1, dtype=np.float64) * problem.stage_duration_s,
         lift_drag_ratio=np.concatenate([[np.nan], problem.lift_drag_ratio]),
         posture_rad=posture,
         velocity_mps=velocity,
