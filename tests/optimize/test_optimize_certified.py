@@ -211,3 +211,16 @@ def test_an_optimum_inside_the_box_is_polished_to_the_peak(paper_problem):
     w = peaked.momentum_coefficients
     tangential = gradient[:3] - (gradient[:3] @ w[:3]) / (w[:3] @ w[:3]) * w[:3]
     assert np.linalg.norm(tangential) < 1e-6 * np.linalg.norm(gradient)
+
+
+def test_an_unproved_stage_shows_in_the_solution_and_the_summary(ill_conditioned_problem):
+    from skijump.core.settings import SolverMethod
+    from skijump.optimize import solve_stages
+    from skijump.pipeline.results import optimize_summary
+
+    solution = solve_stages(ill_conditioned_problem,
+                            lambda program, _: solve_certified(program, box_budget=8),
+                            method=SolverMethod.CERTIFIED)
+    assert np.max(solution.optimality_gap_mps) > 1e-6
+    summary = optimize_summary("ill", ill_conditioned_problem, solution, input_hash="0" * 64)
+    assert summary["max_optimality_gap_mps"] == pytest.approx(np.max(solution.optimality_gap_mps))
