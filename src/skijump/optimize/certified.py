@@ -129,8 +129,11 @@ def split_definite(matrix: NDArray[np.float64]) -> tuple[NDArray[np.float64],
 @functools.lru_cache(maxsize=64)
 def _split_force_hessian(a: float, c: float, f: float) -> tuple[NDArray[np.float64],
                                                                 NDArray[np.float64]]:
-    """:func:`split_definite` of F's Hessian; one force serves every stage."""
-    return split_definite(_force_hessian(a, c, f))
+    """:func:`split_definite` of F's Hessian; one force serves every stage (read only)."""
+    parts = split_definite(_force_hessian(a, c, f))
+    for part in parts:
+        part.setflags(write=False)
+    return parts
 
 
 @dataclass(frozen=True)
