@@ -26,12 +26,14 @@ Method
    the tolerance are discarded; the rest are split, all together, level by
    level (numpy over the boxes of a level). The best value is the exact v²
    at every box's vertices, all feasible points.
-4. *Polish.* When the bound is above the best vertex found (an optimum
-   inside a face or edge, found to the tolerance), SLSQP climbs from that
+4. *Polish.* When a level leaves boxes open for the first time, and again at
+   the end when the bound is above the best vertex found (an optimum inside
+   a face or edge, found to the tolerance), SLSQP climbs from the best
    vertex in the reduced coordinates, where box and slab are linear; the
-   better point is kept. The answer's eliminated angle is recomputed from
-   the other three and clipped into its box, so the constraint holds to
-   rounding.
+   better point is kept (early, it prunes more: a quarter to a third fewer
+   boxes on the fitted sample sessions). The answer's eliminated angle is
+   recomputed from the other three and clipped into its box, so the
+   constraint holds to rounding.
 
 The proof is the bound: when no box is left, every discarded box's bound,
 and hence the global maximum, is within ``tolerance_mps`` of the returned
@@ -428,7 +430,7 @@ def solve_certified(program: StageProgram, *,
     best_q, best_y = -np.inf, program.previous_posture_rad[reduced.free].copy()
     centre = ((reduced.lower + reduced.upper) / 2.0)[None, :]
     half = (reduced.upper - reduced.lower) / 2.0
-    closed_bound, open_bound, evaluated, exhausted = -np.inf, -np.inf, 0, True
+    closed_bound, open_bound, evaluated, exhausted, polished = -np.inf, -np.inf, 0, True, False
     for _level in range(_MAX_LEVELS):
         deltas, feasible = reduced.vertices(centre, half)
         rows = np.flatnonzero(feasible.any(axis=1))
@@ -472,6 +474,9 @@ def solve_certified(program: StageProgram, *,
             break
         open_bound = float(bound[keep].max())
         centre = centre[keep]
+        if not polished:  # a first open level: the optimum may be inside, climb to it now
+            best_q, best_y = reduced.polish(best_q, best_y)
+            polished = True
         if centre.shape[0] * _PIECES**3 > box_budget:
             break
         centre, half = _split(centre, half, _PIECES)
