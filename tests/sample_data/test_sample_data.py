@@ -35,7 +35,7 @@ sys.path.insert(0, str(REPO / "tools"))
 
 from samplegen.build import athlete_segments, check_framing, sample  # noqa: E402
 from samplegen.sessions import SESSIONS, session_by_id  # noqa: E402
-from samplegen.simulate import cycloid_fraction  # noqa: E402
+from samplegen.simulate import law_fraction  # noqa: E402
 
 SESSION_IDS = [spec.session_id for spec in SESSIONS]
 GRAVITY = 9.81  # the generator's g [m/s²]
@@ -102,12 +102,16 @@ def test_every_session_passes_skijump_check(session_id: str, capsys: pytest.Capt
     assert capsys.readouterr().out.rstrip().endswith("ok")
 
 
-def test_cycloid_reaches_model_md_stage_fractions() -> None:
-    # MODEL.md (3.8): after j of 9 stages the law has covered these fractions.
-    expected = [0.0088, 0.0655, 0.1955, 0.3900, 0.6100, 0.8045, 0.9345, 0.9912, 1.0]
-    np.testing.assert_allclose(cycloid_fraction(np.arange(1, 10) / 9), expected, atol=6e-5)
-    np.testing.assert_array_equal(cycloid_fraction(np.array([-0.5, 0.0, 1.0, 1.5])),
+def test_motion_law_is_the_incomplete_beta_speed_profile() -> None:
+    tau = np.linspace(0.0, 1.0, 11)
+    # rise = fall = 1: speed ∝ τ(1 − τ), the law 3τ² − 2τ³.
+    np.testing.assert_allclose(law_fraction(tau, 1.0, 1.0), 3 * tau**2 - 2 * tau**3, atol=1e-12)
+    np.testing.assert_array_equal(law_fraction(np.array([-0.5, 0.0, 1.0, 1.5]), 3.0, 1.2),
                                   [0.0, 0.0, 1.0, 1.0])
+    # The speed peaks at τ = rise / (rise + fall).
+    fine = np.linspace(0.0, 1.0, 100001)
+    speed = np.gradient(law_fraction(fine, 3.0, 1.2), fine)
+    assert fine[np.argmax(speed)] == pytest.approx(3.0 / 4.2, abs=1e-3)
 
 
 @pytest.mark.parametrize("session_id", SESSION_IDS)
@@ -128,12 +132,56 @@ def test_plate_is_loaded_exactly_during_take_off_and_stays_positive(session_id: 
     assert np.all(along[frames_during] > 0.5 * body_weight)
 
 
+def _loaded_path(truth: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Time since take-off start [s], true force [N], (knee, hip) [rad] while loaded."""
+    along = np.array(truth["force_along_path_n"], dtype=float)
+    loaded = np.isfinite(along)
+    since = np.array(truth["time_s"])[loaded] - truth["takeoff_start_s"]
+    angles = np.radians(np.column_stack([np.array(truth["posture_deg"][k])[loaded]
+                                         for k in ("knee", "hip")]))
+    return since, along[loaded], angles
+
+
 @pytest.mark.parametrize("session_id", SESSION_IDS)
 def test_force_peak_is_a_realistic_multiple_of_body_weight(session_id: str) -> None:
     truth = load_truth(session_id)
     peak = max(truth["force"]["normal_n"])
     body_weight = session_by_id(session_id).athlete.body_mass_kg * GRAVITY
-    assert 2.0 < peak / body_weight < 3.5
+    # The README's figures; the paper's posture change in 0.2 s needs a high push.
+    assert 2.5 < peak / body_weight < 4.0
+
+
+@pytest.mark.parametrize("session_id", SESSION_IDS)
+def test_force_rises_to_a_peak_in_the_last_third(session_id: str) -> None:
+    truth = load_truth(session_id)
+    since, force, _ = _loaded_path(truth)
+    duration = truth["takeoff_end_s"] - truth["takeoff_start_s"]
+    peak = int(np.argmax(force))
+    assert 2 / 3 <= since[peak] / duration <= 0.95
+    rising = force[:peak + 1]
+    assert np.max(np.maximum.accumulate(rising) - rising) < 0.01 * force[peak]
+    assert force[0] < 0.5 * force[peak]
+
+
+@pytest.mark.parametrize("session_id", SESSION_IDS)
+def test_a_quadratic_of_eq_3_6_reproduces_the_true_force(session_id: str) -> None:
+    # F(θ3, θ4) = aθ3² + bθ3 + cθ4² + eθ4 + fθ3θ4 + h by least squares along the true path.
+    _, force, angles = _loaded_path(load_truth(session_id))
+    knee, hip = angles.T
+    design = np.column_stack([knee**2, knee, hip**2, hip, knee * hip, np.ones_like(knee)])
+    coefficients, *_ = np.linalg.lstsq(design, force, rcond=None)
+    misfit = design @ coefficients - force
+    assert np.sqrt(np.mean(misfit**2)) < 0.025 * np.sqrt(np.mean(force**2))
+
+
+def test_hip_first_takes_another_knee_hip_path() -> None:
+    # At the same knee angle the hip is well ahead: a pooled fit gets points off one path.
+    _, _, paper = _loaded_path(load_truth("li-baoquan-k45"))
+    _, _, hip_first = _loaded_path(load_truth("li-baoquan-k45-hip-first"))
+    knee = np.linspace(max(paper[0, 0], hip_first[0, 0]), min(paper[-1, 0], hip_first[-1, 0]),
+                       50)
+    gap_deg = np.degrees(np.interp(knee, *hip_first.T) - np.interp(knee, *paper.T))
+    assert np.abs(gap_deg).max() > 10.0
 
 
 def _aero_lift_n(truth: dict, toml: dict, index: np.ndarray, v1: np.ndarray) -> np.ndarray:
@@ -214,9 +262,10 @@ def test_the_paper_jump_has_the_papers_postures_and_speed() -> None:
                                             "neck": 98.84}
     final = truth["final_posture_deg"]
     assert (final["ankle"], final["knee"], final["hip"]) == (92.0, 132.1, 99.3)
-    # Drag and friction alone slow the skis by about 0.3 m/s (README on the paper's 16.89).
+    # Drag and friction alone slow the skis by about 0.3 m/s (README on the paper's 16.89);
+    # the push that raises the centre of mass 0.2 m in 0.2 s leaves it rising fast.
     v1, v2 = truth["final_velocity_mps"]
-    assert 18.3 < v1 < 18.6 and 1.5 < v2 < 2.0
+    assert 18.3 < v1 < 18.6 and 2.0 < v2 < 3.0
 
 
 @pytest.mark.parametrize("session_id", SESSION_IDS)

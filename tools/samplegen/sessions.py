@@ -11,9 +11,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import StrEnum
 
+import numpy as np
+
 from samplegen.anthropometry import SkiGeometry
 from samplegen.camera import Camera
-from samplegen.simulate import JointLaw, Technique, cycloid_fraction
+from samplegen.simulate import JointLaw, Technique, law_fraction
 
 #: The paper's wind-tunnel data (Guan, Li & Yu 1991, section 4; MODEL.md, worked example).
 PAPER_FRONTAL_AREA_M2 = (0.08, 0.13, 0.32, 0.04)  # S2..S5: shank, thigh, trunk, head
@@ -94,37 +96,42 @@ class SessionSpec:
 def technique_through(
     start_deg: tuple[float, ...], end_deg: tuple[float, ...], *, duration_s: float,
     delays_s: tuple[float, ...], fractions: tuple[float, ...],
+    rises: tuple[float, ...], falls: tuple[float, ...],
 ) -> Technique:
-    """Per-angle cycloidal laws that pass through ``end_deg`` when take-off ends.
+    """Per-angle laws (:func:`~samplegen.simulate.law_fraction`) through ``end_deg`` at the edge.
 
-    Each angle i starts moving ``delays_s[i]`` after take-off start and, when the
-    skis leave the edge (``duration_s``), is ``fractions[i]`` of the way through its
-    law in time; its target θ^T follows from θ(T) = θ_end.
+    Each angle i starts moving ``delays_s[i]`` after take-off start with the speed
+    profile τ^rises[i] (1 − τ)^falls[i] and, when the skis leave the edge
+    (``duration_s``), is ``fractions[i]`` of the way through its law in time; its
+    target θ^T follows from θ(T) = θ_end.
     """
     laws = []
-    for start, end, delay, fraction in zip(start_deg, end_deg, delays_s, fractions,
-                                           strict=True):
+    for start, end, delay, fraction, rise, fall in zip(
+            start_deg, end_deg, delays_s, fractions, rises, falls, strict=True):
         law_duration = (duration_s - delay) / fraction
-        reached = float(cycloid_fraction(fraction))
+        reached = float(law_fraction(np.float64(fraction), rise, fall))
         laws.append(JointLaw(start_deg=start, target_deg=start + (end - start) / reached,
-                             delay_s=delay, duration_s=law_duration))
+                             delay_s=delay, duration_s=law_duration, rise=rise, fall=fall))
     return Technique(*laws)
 
 
 LI_BAOQUAN = Athlete("Li Baoquan", 1.70, 62.0, 10.0)
 
-#: The paper's jump: the knee and hip still extending at the edge, the ankle late and
-#: quick. Timing rounded from tools/samplegen/tune.py: the plate force stays above
-#: 0.5 body weight up to the edge with the lowest peak the paper's postures allow.
+#: The paper's jump: knee and hip from the start, extending faster and faster towards
+#: the edge, the ankle late. Timing rounded from ``tools/samplegen/tune.py search``: the
+#: lowest plate-force peak, among the paper's postures and 0.2 s, of a force that rises
+#: to a peak in the last third and that a quadratic (3.6) follows (``tune.py check``).
 LI_BAOQUAN_TECHNIQUE = technique_through(
-    PAPER_START_POSTURE_DEG, (*PAPER_FILMED_END_POSTURE_DEG, 112.0), duration_s=0.2,
-    delays_s=(0.075, 0.0, 0.0, 0.04), fractions=(0.75, 0.51, 0.48, 0.9),
+    PAPER_START_POSTURE_DEG, (*PAPER_FILMED_END_POSTURE_DEG, 104.1), duration_s=0.2,
+    delays_s=(0.059, 0.0, 0.002, 0.036), fractions=(0.839, 0.738, 0.691, 0.826),
+    rises=(3.96, 2.96, 3.0, 5.63), falls=(2.85, 0.84, 0.81, 2.51),
 )
 #: Same athlete, another technique: hip first and early, knee late and fast, so that
-#: the (θ3, θ4) path bends away from the first session's.
+#: the (θ3, θ4) path bends away from the first session's (searched the same way).
 LI_BAOQUAN_HIP_FIRST = technique_through(
-    (82.0, 84.0, 36.0, 100.0), (91.0, 128.0, 108.0, 118.0), duration_s=0.2,
-    delays_s=(0.12, 0.05, 0.0, 0.04), fractions=(0.717, 0.48, 0.821, 0.9),
+    (82.0, 84.0, 36.0, 100.0), (91.0, 128.0, 108.0, 108.4), duration_s=0.2,
+    delays_s=(0.078, 0.03, 0.0, 0.019), fractions=(0.693, 0.67, 0.663, 0.69),
+    rises=(2.64, 2.84, 2.62, 2.1), falls=(3.36, 1.01, 1.2, 2.67),
 )
 
 K45_CAMERA = Camera(width_px=960, height_px=540, focal_px=2700.0, centre_m=(0.7, 0.4),
@@ -181,8 +188,9 @@ SESSIONS: tuple[SessionSpec, ...] = (
         hill_name="K90", table_inclination_deg=10.5,
         ski=SkiGeometry(length_m=2.55, tip_ahead_of_ankle_m=1.46),
         technique=technique_through(
-            (78.0, 80.0, 36.0, 104.0), (94.0, 142.0, 112.0, 120.0), duration_s=0.28,
-            delays_s=(0.12, 0.0, 0.0, 0.04), fractions=(0.776, 0.561, 0.529, 0.9),
+            (78.0, 80.0, 36.0, 104.0), (94.0, 142.0, 112.0, 104.6), duration_s=0.28,
+            delays_s=(0.048, 0.012, 0.0, 0.096), fractions=(0.996, 0.833, 0.655, 0.49),
+            rises=(5.33, 5.87, 5.43, 1.12), falls=(0.82, 1.04, 3.8, 0.88),
         ),
         takeoff_duration_s=0.28, initial_speed_mps=23.6, friction_coefficient=0.035,
         fps=300.0, takeoff_start_s=0.0405, frames_after_edge=27,

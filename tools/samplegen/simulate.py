@@ -6,11 +6,16 @@ table slopes ``α`` below horizontal, so gravity is ``g (sin α, −cos α)``.
 
 The motion, from the in-run crouch through the take-off to the first metres of flight:
 
-- Posture: each angle θ_i follows the Kane–Smith cycloidal law, MODEL.md (3.8)
-  corrected, from θ_i⁰ towards a target θ_i^T, starting ``delay_s`` after take-off
-  start and lasting ``duration_s``; the take-off (the skis on the force plate) ends
-  when the ankle passes the table edge, usually part-way through the extension, so
-  the posture at the edge is the "filmed" end posture and keeps changing in flight.
+- Posture: each angle θ_i moves from θ_i⁰ towards a target θ_i^T along a smooth
+  law whose angular speed is a Beta-shaped bump, ∝ τ^a (1 − τ)^b over the law's
+  normalised time τ (:func:`law_fraction`), starting ``delay_s`` after take-off
+  start and lasting ``duration_s``. With a > b the extension accelerates late, so
+  the push (and the plate force) grows towards the edge, as in measured take-offs;
+  the paper's cycloidal law (MODEL.md (3.8)) peaks its acceleration a quarter of
+  the way in and cannot do that with the paper's postures. The take-off (the skis
+  on the force plate) ends when the ankle passes the table edge, part-way through
+  the extension, so the posture at the edge is the "filmed" end posture and keeps
+  changing in flight.
 - On the table the ankle stays at ``ankle_height_m`` above the surface and the skis
   lie along it. The centre of mass then moves perpendicular to the table only by
   the posture change, ``y_c = h + y_rel(θ)``, and the plate's normal force is what
@@ -37,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
+from scipy.special import betainc
 
 from samplegen.anthropometry import SkiGeometry
 from skijump.core.body import (
@@ -58,12 +64,18 @@ _ODE_TOLERANCE = 1e-10
 
 @dataclass(frozen=True)
 class JointLaw:
-    """One angle's cycloidal law: θ⁰ → θ^T over ``duration_s``, starting ``delay_s`` late."""
+    """One angle's law: θ⁰ → θ^T over ``duration_s``, starting ``delay_s`` late.
+
+    The angular speed is ∝ τ^rise (1 − τ)^fall (:func:`law_fraction`); rise > 1 makes
+    the angular acceleration, and so the force, start from zero.
+    """
 
     start_deg: float
     target_deg: float
     delay_s: float
     duration_s: float
+    rise: float
+    fall: float
 
 
 @dataclass(frozen=True)
@@ -97,18 +109,21 @@ class JumpSpec:
     air_density_kgpm3: float = 1.225
 
 
-def cycloid_fraction(tau: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Fraction of the range reached at normalised time τ, MODEL.md (3.8) corrected.
+def law_fraction(tau: NDArray[np.float64], rise: float, fall: float) -> NDArray[np.float64]:
+    """Fraction of the range reached at normalised time τ [-].
 
-    s(τ) = τ − sin(2πτ)/(2π) on [0, 1], held at 0 before and 1 after.
+    s(τ) = I_τ(rise + 1, fall + 1), the regularised incomplete Beta function: the
+    angular speed s'(τ) ∝ τ^rise (1 − τ)^fall is zero at both ends and peaks at
+    τ = rise / (rise + fall). Held at 0 before τ = 0 and at 1 after τ = 1.
 
     Parameters
     ----------
     tau
         t / T [-], any shape.
+    rise, fall
+        Exponents of the speed profile [-], > 0.
     """
-    t = np.clip(tau, 0.0, 1.0)
-    return t - np.sin(2.0 * np.pi * t) / (2.0 * np.pi)
+    return betainc(rise + 1.0, fall + 1.0, np.clip(tau, 0.0, 1.0))
 
 
 def posture_rad(spec: JumpSpec, t_s: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -116,7 +131,7 @@ def posture_rad(spec: JumpSpec, t_s: NDArray[np.float64]) -> NDArray[np.float64]
     t = np.asarray(t_s, dtype=np.float64)
     columns = [
         law.start_deg + (law.target_deg - law.start_deg)
-        * cycloid_fraction((t - law.delay_s) / law.duration_s)
+        * law_fraction((t - law.delay_s) / law.duration_s, law.rise, law.fall)
         for law in spec.technique.laws
     ]
     return np.radians(np.stack(columns, axis=-1))
