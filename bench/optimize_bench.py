@@ -232,8 +232,8 @@ def _print_table(rows: list[dict]) -> None:
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['name']} | {r['problems']} | {r['wall'] * 1e3:.1f} ms | "
-              f"{r['cpu'] * 1e3:.1f} ms | {max(-r['lowest'], 0.0):.1e} m/s | "
-              f"{max(r['highest'], 0.0):.1e} m/s | {r['beats']}/{r['stages']} | "
+              f"{r['cpu'] * 1e3:.1f} ms | {max(0.0, -r['lowest']):.1e} m/s | "
+              f"{max(0.0, r['highest']):.1e} m/s | {r['beats']}/{r['stages']} | "
               f"{r['residual']:.1e} |")
     certified = next(r for r in rows if r["name"] == "certified")
     ipopt = next(r for r in rows if r["name"].startswith("IPOPT"))
