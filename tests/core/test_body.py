@@ -47,7 +47,8 @@ def test_3_4_5_triangle_gives_its_ankle_angle():
     index = {name: i for i, name in enumerate(LANDMARKS)}
     points[index["ski_tail"]], points[index["ski_tip"]] = (-1, 0), (1, 0)
     points[index["ankle"]], points[index["knee"]] = (0, 0), (3, 4)
-    points[index["hip"]], points[index["shoulder"]], points[index["head"]] = (3, 8), (3, 12), (3, 14)
+    points[index["hip"]], points[index["shoulder"]] = (3, 8), (3, 12)
+    points[index["head"]] = (3, 14)
     theta = np.degrees(posture_from_landmarks(points))
     assert theta[0] == pytest.approx(np.degrees(np.arctan2(4, 3)))
     # thigh straight up from the knee: interior knee angle 180° − (90° − 53.13°)

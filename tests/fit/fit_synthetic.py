@@ -15,9 +15,9 @@ from skijump.core.body import (
     segment_com_positions,
     system_com,
 )
+from skijump.core.model import motion_fraction
 from skijump.core.records import FilmPoints, ForceLog, Session
 from skijump.core.settings import Aerodynamics, Athlete, Hill, OptimizeSettings
-from skijump.fit.aero import motion_law_fraction
 from skijump.fit.force import design_matrix
 
 #: A known quadratic F(θ3, θ4) [N, θ in rad], positive over the synthetic path.
@@ -44,7 +44,7 @@ def posture_at(time_s, *, start_s: float, duration_s: float, theta0_deg=THETA0_D
                thetat_deg=THETAT_DEG, time_exponent=TIME_EXPONENT) -> np.ndarray:
     """Cycloidal posture change over the take-off, constant before and after [rad]."""
     tau = np.clip((np.asarray(time_s) - start_s) / duration_s, 0.0, 1.0)
-    s = motion_law_fraction(tau[:, np.newaxis] ** np.asarray(time_exponent))
+    s = motion_fraction(tau[:, np.newaxis] ** np.asarray(time_exponent), 1.0)
     return np.radians(theta0_deg + s * (thetat_deg - theta0_deg))
 
 

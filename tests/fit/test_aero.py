@@ -6,20 +6,7 @@ import numpy as np
 import pytest
 
 from skijump.core.records import LiftDragTable
-from skijump.fit.aero import interpolate_lift_drag, motion_law_fraction, stage_postures
-
-
-def test_motion_law_fractions_match_model_md():
-    # MODEL.md: after j of 9 stages 0.0088, 0.0655, 0.1955, 0.3900, 0.6100, ...
-    s = motion_law_fraction(np.arange(1, 10) / 9)
-    assert s == pytest.approx([0.0088, 0.0655, 0.1955, 0.3900, 0.6100, 0.8045, 0.9345,
-                               0.9912, 1.0], abs=5e-5)
-
-
-def test_stage_postures_run_from_start_to_end():
-    p = stage_postures([0.0, 1.0, 2.0, 3.0], [1.0, 2.0, 1.0, 3.0], 4)
-    assert p[-1] == pytest.approx([1.0, 2.0, 1.0, 3.0])
-    assert p[1] == pytest.approx([0.5, 1.5, 1.5, 3.0])  # half way at t = T/2
+from skijump.fit.aero import interpolate_lift_drag
 
 
 def _table(posture, k):

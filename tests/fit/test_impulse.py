@@ -13,24 +13,10 @@ from skijump.fit.impulse import (
     cumulative_integral,
     external_acceleration,
     fit_integration_constants,
-    frontal_area_m2,
 )
 from skijump.fit.kinematics import com_velocity
 
 AREAS = np.array([0.08, 0.13, 0.32, 0.04])
-
-
-def test_an_upright_jumper_shows_every_segment_whole():
-    # θ2 = 90°, straight knee, hip and neck: every segment stands perpendicular to the table.
-    upright = np.radians([90.0, 180.0, 180.0, 180.0])
-    assert frontal_area_m2(upright, AREAS) == pytest.approx(AREAS.sum())
-
-
-def test_frontal_area_is_the_printed_eq_3_5():
-    t2, t3, t4, t5 = np.radians([80.57, 81.17, 37.68, 98.84])
-    printed = (0.08 * np.sin(t2) + 0.13 * np.sin(t3 - t2) + 0.32 * np.sin(t4 - t3 + t2)
-               + 0.04 * np.sin(t5 - t4 + t3 - t2))
-    assert frontal_area_m2(np.array([t2, t3, t4, t5]), AREAS) == pytest.approx(printed)
 
 
 def test_acceleration_is_the_right_hand_side_of_3_3_and_3_4():

@@ -2,7 +2,8 @@
 
 K_j enters (3.4) with the posture of stage j. From a wind-tunnel table, K_j
 is interpolated at the motion law's posture at the end of stage j, θ(t_j)
-of Eq. (3.12) (MODEL.md: the law runs from θ⁰ at t = 0 to θ^T at t = T).
+of Eq. (3.12) (:func:`skijump.core.model.posture_at`; MODEL.md: the law runs
+from θ⁰ at t = 0 to θ^T at t = T).
 
 Interpolation scheme: only the posture angles that vary in the table are
 used as coordinates (a wind tunnel usually varies two or three). With one,
@@ -23,32 +24,9 @@ from scipy.spatial import QhullError
 
 from skijump.core.records import LiftDragTable
 
-__all__ = ["motion_law_fraction", "stage_postures", "interpolate_lift_drag"]
+__all__ = ["interpolate_lift_drag"]
 
 logger = logging.getLogger(__name__)
-
-
-def motion_law_fraction(time_fraction: ArrayLike) -> NDArray[np.float64]:
-    """Fraction of the posture change reached at t/T, Eq. (3.8) (Kane–Smith law).
-
-    s(τ) = τ − sin(2πτ)/(2π); MODEL.md corrects the print's first term.
-
-    Parameters
-    ----------
-    time_fraction
-        τ = t/T [-].
-    """
-    tau = np.asarray(time_fraction, dtype=np.float64)
-    return tau - np.sin(2.0 * np.pi * tau) / (2.0 * np.pi)
-
-
-def stage_postures(initial_rad: ArrayLike, final_rad: ArrayLike,
-                   stages: int) -> NDArray[np.float64]:
-    """θ(t_j) for j = 1..n, Eq. (3.12) [rad], shape ``(n, 4)``."""
-    start = np.asarray(initial_rad, dtype=np.float64)
-    end = np.asarray(final_rad, dtype=np.float64)
-    s = motion_law_fraction(np.arange(1, stages + 1) / stages)
-    return start + s[:, np.newaxis] * (end - start)
 
 
 def interpolate_lift_drag(table: LiftDragTable, posture_rad: ArrayLike) -> NDArray[np.float64]:

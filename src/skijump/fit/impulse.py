@@ -33,12 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from skijump.core.body import segment_directions
-
 __all__ = [
     "FLIGHT_WINDOW_S",
     "ForceIntegratedVelocity",
-    "frontal_area_m2",
     "air_drag_n",
     "external_acceleration",
     "cumulative_integral",
@@ -48,20 +45,6 @@ __all__ = [
 #: Flight after the edge used in the fit [s]: the first 0.1 s, over which the
 #: air forces of the model change little (the paper's "first 0.1 s of flight").
 FLIGHT_WINDOW_S = 0.1
-
-
-def frontal_area_m2(posture_rad: ArrayLike, areas_m2: ArrayLike) -> NDArray[np.float64]:
-    """Effective frontal area A_r of Eq. (3.5) [m²]: Σ S_m sin φ_m over shank..head.
-
-    Parameters
-    ----------
-    posture_rad
-        θ2..θ5 [rad], shape ``(..., 4)``.
-    areas_m2
-        S2..S5 [m²], shape ``(4,)``.
-    """
-    phi = segment_directions(posture_rad)[..., :4]
-    return np.sin(phi) @ np.asarray(areas_m2, dtype=np.float64)
 
 
 def air_drag_n(area_m2: ArrayLike, v1_mps: ArrayLike, *, air_density_kgpm3: float

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from skijump.core.body import LANDMARKS, SegmentParameters, posture_to_degrees_dict
+from skijump.core.model import frontal_area, posture_at
 from skijump.core.records import (
     FitResult,
     ForceFitReport,
@@ -36,7 +37,7 @@ from skijump.core.records import (
 )
 from skijump.core.settings import InertiaSource, check_stage_count
 from skijump.errors import FitError
-from skijump.fit.aero import interpolate_lift_drag, stage_postures
+from skijump.fit.aero import interpolate_lift_drag
 from skijump.fit.anthropometry import segment_parameters, table_segments
 from skijump.fit.events import TakeoffEvents, detect_loading, resolve_events
 from skijump.fit.filtering import bridge_gaps, butter_lowpass, min_filter_length, residual_analysis
@@ -46,7 +47,6 @@ from skijump.fit.impulse import (
     air_drag_n,
     external_acceleration,
     fit_integration_constants,
-    frontal_area_m2,
 )
 from skijump.fit.kinematics import (
     arm_offsets,
@@ -161,7 +161,8 @@ def _lift_drag(session: Session, initial: NDArray[np.float64]) -> tuple[NDArray[
         raise FitError("expected K per stage (aerodynamics.lift_drag_ratio) or a wind-tunnel "
                        "table, found neither", file=_session_file(session),
                        location="aerodynamics.lift_drag_table")
-    postures = stage_postures(initial, settings.final_posture_rad, settings.stages)
+    stage_ends = np.arange(1, settings.stages + 1) / settings.stages  # t_j / T
+    postures = posture_at(stage_ends, initial, settings.final_posture_rad, 1.0)
     k = interpolate_lift_drag(session.lift_drag_table, postures)
     return k, f"{session.lift_drag_table.source.name}, interpolated at the motion-law postures"
 
@@ -280,7 +281,7 @@ def _com_velocity(session: Session, events: TakeoffEvents, posture: NDArray[np.f
     posture_on_grid = np.stack([np.interp(grid, film.time_s, column) for column in posture.T],
                                axis=-1)
     v1 = np.interp(grid, film.time_s, differentiated[:, 0])
-    drag = air_drag_n(frontal_area_m2(posture_on_grid, session.aerodynamics.frontal_area_m2), v1,
+    drag = air_drag_n(frontal_area(posture_on_grid, session.aerodynamics.frontal_area_m2), v1,
                       air_density_kgpm3=settings.air_density_kgpm3)
     acceleration = external_acceleration(
         normal, drag, _stage_lift_drag(grid, events, lift_drag),

@@ -1,0 +1,112 @@
+"""Formulas of the take-off model that more than one stage uses.
+
+The motion law (3.8)/(3.12) and the frontal area (3.5) of Guan, Li & Yu
+(1991), as read in ``docs/model.md`` (MODEL.md): fit needs them for the
+lift/drag ratio per stage and the air forces on the filmed jumper, optimize
+for the stage programs. :mod:`skijump.optimize.model` holds the rest of the
+model. Postures are arrays ``(θ2, θ3, θ4, θ5)`` of shape ``(..., 4)`` [rad].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "SEGMENT_DIRECTION_MATRIX",
+    "SEGMENT_DIRECTION_OFFSET",
+    "motion_fraction",
+    "posture_at",
+    "frontal_area",
+]
+
+
+def motion_fraction(time_s: ArrayLike, takeoff_duration_s: float) -> NDArray[np.float64]:
+    """Fraction of the posture change reached at ``t`` under the cycloidal law.
+
+    Eq. (3.8) as corrected in MODEL.md ("The motion law and the stage boxes"):
+    ``s(t) = t/T − sin(2πt/T)/(2π)``, so that s(0) = 0 and s(T) = 1.
+
+    Parameters
+    ----------
+    time_s
+        t [s] since take-off start, any shape.
+    takeoff_duration_s
+        T [s], > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        s(t) [-], same shape as ``time_s``.
+    """
+    tau = np.asarray(time_s, dtype=np.float64) / takeoff_duration_s
+    return tau - np.sin(2.0 * np.pi * tau) / (2.0 * np.pi)
+
+
+def posture_at(
+    time_s: ArrayLike,
+    initial_posture_rad: ArrayLike,
+    final_posture_rad: ArrayLike,
+    takeoff_duration_s: float,
+) -> NDArray[np.float64]:
+    """Posture θ(t) of the Kane–Smith (cycloidal) motion law, Eq. (3.8)/(3.12).
+
+    ``θ(t) = θ⁰ + (θ^T − θ⁰) s(t)``; the print's leading θ^T is a misprint
+    (MODEL.md), since the law must start at θ⁰.
+
+    Parameters
+    ----------
+    time_s
+        t [s], shape ``(k,)`` or scalar.
+    initial_posture_rad, final_posture_rad
+        θ⁰ and θ^T [rad], shape ``(4,)``.
+    takeoff_duration_s
+        T [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        θ(t) [rad], shape ``(..., 4)``.
+    """
+    start = np.asarray(initial_posture_rad, dtype=np.float64)
+    end = np.asarray(final_posture_rad, dtype=np.float64)
+    s = motion_fraction(time_s, takeoff_duration_s)
+    return start + (end - start) * s[..., np.newaxis]
+
+
+#: φ2..φ5 = SEGMENT_DIRECTION_MATRIX @ θ + const (the first four rows of
+#: :func:`~skijump.core.body.segment_directions`): A_r of Eq. (3.5) is
+#: Σ S_m sin(D_m·θ + const), which its derivatives and bounds use.
+SEGMENT_DIRECTION_MATRIX: NDArray[np.float64] = np.array([
+    [1.0, 0.0, 0.0, 0.0],
+    [1.0, -1.0, 0.0, 0.0],
+    [1.0, -1.0, 1.0, 0.0],
+    [1.0, -1.0, 1.0, -1.0],
+])
+SEGMENT_DIRECTION_MATRIX.setflags(write=False)
+SEGMENT_DIRECTION_OFFSET: NDArray[np.float64] = np.array([0.0, np.pi, 0.0, np.pi])
+
+
+def frontal_area(posture_rad: ArrayLike, frontal_area_m2: ArrayLike) -> NDArray[np.float64]:
+    """Frontal (drag) area A_r of the posture, Eq. (3.5).
+
+    ``A_r = S2 sin φ2 + S3 sin φ3 + S4 sin φ4 + S5 sin φ5``: each segment's
+    frontal area when upright times the sine of its inclination to the table,
+    which is the printed form S2 sin θ2 + S3 sin(θ3 − θ2) + S4 sin(θ4 − θ3 + θ2)
+    + S5 sin(θ5 − θ4 + θ3 − θ2).
+
+    Parameters
+    ----------
+    posture_rad
+        θ2..θ5 [rad], shape ``(..., 4)``.
+    frontal_area_m2
+        S2..S5 [m²], shape ``(4,)``; S4 covers trunk and arms.
+
+    Returns
+    -------
+    numpy.ndarray
+        A_r [m²], shape ``(...)``.
+    """
+    phi = np.asarray(posture_rad, dtype=np.float64) @ SEGMENT_DIRECTION_MATRIX.T \
+        + SEGMENT_DIRECTION_OFFSET  # φ2..φ5 of segment_directions
+    return np.sin(phi) @ np.asarray(frontal_area_m2, dtype=np.float64)
