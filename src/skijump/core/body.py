@@ -32,6 +32,7 @@ __all__ = [
     "POSTURE_KEYS",
     "LANDMARKS",
     "SEGMENTS",
+    "SEGMENT_ENDS",
     "SegmentParameters",
     "segment_directions",
     "posture_from_directions",
@@ -61,6 +62,18 @@ LANDMARKS: tuple[str, ...] = (
 
 #: Bodies B1..B7 by name, in the order of every per-segment array.
 SEGMENTS: tuple[str, ...] = ("skis", "shank", "thigh", "trunk", "head", "upper_arm", "forearm")
+
+#: Proximal and distal landmark of each body B1..B7, in :data:`SEGMENTS` order
+#: (B1, the skis: tail to tip). Also the bones of a stick figure.
+SEGMENT_ENDS: tuple[tuple[str, str], ...] = (
+    ("ski_tail", "ski_tip"),
+    ("ankle", "knee"),
+    ("knee", "hip"),
+    ("hip", "shoulder"),
+    ("shoulder", "head"),
+    ("shoulder", "elbow"),
+    ("elbow", "wrist"),
+)
 
 _TWO_PI = 2.0 * np.pi
 

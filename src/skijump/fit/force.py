@@ -372,15 +372,25 @@ def fit_least_squares(samples: ForceSamples, /) -> ForceFitReport:
     coefficients = _standardised_solve(t3, t4, force)
     rows = design_matrix(t3, t4)
     residual = rows @ coefficients - force
+    loo = _leave_one_out(_standardised_solve, samples)
+    return ForceFitReport(ForceCoefficients.from_array(coefficients),
+                          ForceFitMethod.LEAST_SQUARES.value, _rms(residual), _rms(loo),
+                          _condition(rows), _warnings(samples))
+
+
+def _leave_one_out(solve: Callable[[NDArray[np.float64], NDArray[np.float64],
+                                    NDArray[np.float64]], NDArray[np.float64]],
+                   samples: ForceSamples) -> NDArray[np.float64]:
+    """Each sample's force predicted by ``solve`` on all the others, minus the sample [N]."""
+    t3, t4, force = samples.knee_rad, samples.hip_rad, samples.force_n
+    rows = design_matrix(t3, t4)
     loo = np.empty(len(samples))
     keep = np.ones(len(samples), dtype=bool)
     for i in range(len(samples)):
         keep[i] = False
-        loo[i] = rows[i] @ _standardised_solve(t3[keep], t4[keep], force[keep]) - force[i]
+        loo[i] = rows[i] @ solve(t3[keep], t4[keep], force[keep]) - force[i]
         keep[i] = True
-    return ForceFitReport(ForceCoefficients.from_array(coefficients),
-                          ForceFitMethod.LEAST_SQUARES.value, _rms(residual), _rms(loo),
-                          _condition(rows), _warnings(samples))
+    return loo
 
 
 def path_coordinate(knee_rad: ArrayLike, hip_rad: ArrayLike) -> tuple[float, float, float]:
@@ -445,14 +455,8 @@ def fit_along_path(samples: ForceSamples, /) -> ForceFitReport:
     """
     t3, t4, force = samples.knee_rad, samples.hip_rad, samples.force_n
     coefficients, condition = _along_path_solve(t3, t4, force)
-    rows = design_matrix(t3, t4)
-    residual = rows @ coefficients - force
-    loo = np.empty(len(samples))
-    keep = np.ones(len(samples), dtype=bool)
-    for i in range(len(samples)):
-        keep[i] = False
-        loo[i] = rows[i] @ _along_path_solve(t3[keep], t4[keep], force[keep])[0] - force[i]
-        keep[i] = True
+    residual = design_matrix(t3, t4) @ coefficients - force
+    loo = _leave_one_out(lambda *kept: _along_path_solve(*kept)[0], samples)
     return ForceFitReport(ForceCoefficients.from_array(coefficients),
                           ForceFitMethod.ALONG_PATH.value, _rms(residual), _rms(loo), condition,
                           ())

@@ -9,10 +9,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from skijump.core.body import LANDMARKS, SegmentParameters, posture_from_landmarks, system_com
+from skijump.core.body import (
+    LANDMARKS,
+    SEGMENT_ENDS,
+    SegmentParameters,
+    posture_from_landmarks,
+    system_com,
+)
 
 __all__ = [
-    "SEGMENT_ENDS",
     "CHAIN",
     "rigid_chain",
     "posture_over_time",
@@ -25,17 +30,6 @@ __all__ = [
     "com_velocity",
     "resample_to_film",
 ]
-
-#: Proximal and distal landmark of each body B1..B7 (B1: the ski, tail to tip).
-SEGMENT_ENDS: tuple[tuple[str, str], ...] = (
-    ("ski_tail", "ski_tip"),
-    ("ankle", "knee"),
-    ("knee", "hip"),
-    ("hip", "shoulder"),
-    ("shoulder", "head"),
-    ("shoulder", "elbow"),
-    ("elbow", "wrist"),
-)
 
 _INDEX = {name: i for i, name in enumerate(LANDMARKS)}
 

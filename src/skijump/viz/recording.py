@@ -35,10 +35,10 @@ import rerun.blueprint as rrb
 from numpy.typing import NDArray
 
 from skijump.core.atomic import atomic_path
-from skijump.core.body import LANDMARKS, POSTURE_KEYS
+from skijump.core.body import LANDMARKS, POSTURE_KEYS, SEGMENT_ENDS
 from skijump.core.records import FitResult, Session, StagedSolution
 from skijump.errors import ConfigError
-from skijump.viz.scene import BONES, FILMED_RGB, OPTIMAL_RGB, Scene, build_scene
+from skijump.viz.scene import FILMED_RGB, OPTIMAL_RGB, Scene, build_scene
 from skijump.viz.summary import summary_markdown
 from skijump.viz.video import jpeg_frames
 
@@ -59,7 +59,7 @@ _OPTIMAL_DARK = (0, 100, 190)
 _MEASURED_RGB = (160, 160, 160)
 _PANEL_RGBA = (25, 25, 25, 220)
 
-_BONE_INDEX = np.array([[LANDMARKS.index(a), LANDMARKS.index(b)] for a, b in BONES])
+_BONE_INDEX = np.array([[LANDMARKS.index(a), LANDMARKS.index(b)] for a, b in SEGMENT_ENDS])
 
 
 def _duration(time_s: NDArray[np.float64]) -> NDArray[np.timedelta64]:

@@ -25,18 +25,8 @@ from skijump.viz.motion import (
     staged_posture_at,
 )
 
-__all__ = ["BONES", "FILMED_RGB", "OPTIMAL_RGB", "FilmView", "Scene", "build_scene"]
+__all__ = ["FILMED_RGB", "OPTIMAL_RGB", "FilmView", "Scene", "build_scene"]
 
-#: Segments of the stick figure, as pairs of :data:`~skijump.core.body.LANDMARKS`.
-BONES: tuple[tuple[str, str], ...] = (
-    ("ski_tail", "ski_tip"),
-    ("ankle", "knee"),
-    ("knee", "hip"),
-    ("hip", "shoulder"),
-    ("shoulder", "head"),
-    ("shoulder", "elbow"),
-    ("elbow", "wrist"),
-)
 
 #: Colours of the two figures everywhere (RGB): orange and sky blue, apart for
 #: colour-blind readers and unlike anything in the viewer's own interface.

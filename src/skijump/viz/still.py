@@ -14,9 +14,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from skijump.core.atomic import write_bytes_atomic
-from skijump.core.body import LANDMARKS
+from skijump.core.body import LANDMARKS, SEGMENT_ENDS
 from skijump.core.records import FitResult, Session, StagedSolution
-from skijump.viz.scene import BONES, FILMED_RGB, OPTIMAL_RGB, Scene, build_scene
+from skijump.viz.scene import FILMED_RGB, OPTIMAL_RGB, Scene, build_scene
 from skijump.viz.summary import edge_summary
 from skijump.viz.video import read_frame
 
@@ -35,7 +35,7 @@ def _bgr(rgb: tuple[int, int, int]) -> tuple[int, int, int]:
 def _draw_figure(image: NDArray[np.uint8], points_px: NDArray[np.float64],
                  rgb: tuple[int, int, int], thickness: int) -> None:
     colour = _bgr(rgb)
-    for a, b in BONES:
+    for a, b in SEGMENT_ENDS:
         p, q = points_px[LANDMARKS.index(a)], points_px[LANDMARKS.index(b)]
         if np.all(np.isfinite(p)) and np.all(np.isfinite(q)):
             cv2.line(image, tuple(np.rint(p).astype(int)), tuple(np.rint(q).astype(int)),
