@@ -122,16 +122,16 @@ LI_BAOQUAN = Athlete("Li Baoquan", 1.70, 62.0, 10.0)
 #: lowest plate-force peak, among the paper's postures and 0.2 s, of a force that rises
 #: to a peak in the last third and that a quadratic (3.6) follows (``tune.py check``).
 LI_BAOQUAN_TECHNIQUE = technique_through(
-    PAPER_START_POSTURE_DEG, (*PAPER_FILMED_END_POSTURE_DEG, 104.1), duration_s=0.2,
-    delays_s=(0.059, 0.0, 0.002, 0.036), fractions=(0.839, 0.738, 0.691, 0.826),
-    rises=(3.96, 2.96, 3.0, 5.63), falls=(2.85, 0.84, 0.81, 2.51),
+    PAPER_START_POSTURE_DEG, (*PAPER_FILMED_END_POSTURE_DEG, 103.3), duration_s=0.2,
+    delays_s=(0.014, 0.035, 0.0, 0.071), fractions=(0.977, 0.704, 0.588, 0.582),
+    rises=(4.08, 2.67, 1.69, 5.2), falls=(1.04, 0.84, 0.91, 2.67),
 )
 #: Same athlete, another technique: hip first and early, knee late and fast, so that
 #: the (θ3, θ4) path bends away from the first session's (searched the same way).
 LI_BAOQUAN_HIP_FIRST = technique_through(
     (82.0, 84.0, 36.0, 100.0), (91.0, 128.0, 108.0, 108.4), duration_s=0.2,
-    delays_s=(0.078, 0.03, 0.0, 0.019), fractions=(0.693, 0.67, 0.663, 0.69),
-    rises=(2.64, 2.84, 2.62, 2.1), falls=(3.36, 1.01, 1.2, 2.67),
+    delays_s=(0.0, 0.042, 0.0, 0.081), fractions=(0.945, 0.64, 0.649, 0.939),
+    rises=(2.34, 2.41, 1.88, 2.7), falls=(0.96, 0.89, 0.86, 3.36),
 )
 
 K45_CAMERA = Camera(width_px=960, height_px=540, focal_px=2700.0, centre_m=(0.7, 0.4),
@@ -188,9 +188,9 @@ SESSIONS: tuple[SessionSpec, ...] = (
         hill_name="K90", table_inclination_deg=10.5,
         ski=SkiGeometry(length_m=2.55, tip_ahead_of_ankle_m=1.46),
         technique=technique_through(
-            (78.0, 80.0, 36.0, 104.0), (94.0, 142.0, 112.0, 104.6), duration_s=0.28,
-            delays_s=(0.048, 0.012, 0.0, 0.096), fractions=(0.996, 0.833, 0.655, 0.49),
-            rises=(5.33, 5.87, 5.43, 1.12), falls=(0.82, 1.04, 3.8, 0.88),
+            (78.0, 80.0, 36.0, 104.0), (94.0, 142.0, 112.0, 124.5), duration_s=0.28,
+            delays_s=(0.126, 0.0, 0.085, 0.063), fractions=(0.998, 0.75, 0.76, 0.763),
+            rises=(2.38, 2.85, 3.29, 5.7), falls=(1.0, 0.89, 0.86, 1.31),
         ),
         takeoff_duration_s=0.28, initial_speed_mps=23.6, friction_coefficient=0.035,
         fps=300.0, takeoff_start_s=0.0405, frames_after_edge=27,

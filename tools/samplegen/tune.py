@@ -41,6 +41,9 @@ from samplegen.sessions import SESSIONS, SessionSpec, session_by_id, technique_t
 from samplegen.simulate import normal_force_n, posture_rad  # noqa: E402
 
 GRAVITY_MPS2 = 9.81
+#: Film-angle error of :func:`noisy_angle_misfit` [deg]: the fit's filtered angles of
+#: the sample sessions are 0.1–0.7° RMS off the truth.
+ANGLE_NOISE_DEG = 0.3
 
 
 @dataclass(frozen=True)
@@ -48,6 +51,7 @@ class ShapeBar:
     """What a sample session's plate force must look like (the module docstring)."""
 
     max_quadratic_rms: float = 0.025  # share of the force's RMS
+    max_noisy_rms: float = 0.04  # the same with noisy angles (noisy_angle_misfit)
     earliest_peak: float = 0.67  # share of the take-off
     latest_peak: float = 0.95
     max_dip: float = 0.01  # largest fall before the peak, share of the peak
@@ -58,8 +62,8 @@ class ShapeBar:
 SHAPE_BAR = ShapeBar()
 #: What the search aims at: inside the bar with a margin, so that the rounded timing
 #: and the film's own instants still meet it.
-SEARCH_AIM = ShapeBar(max_quadratic_rms=0.021, earliest_peak=0.72, latest_peak=0.9,
-                      max_dip=0.005, max_midway=0.93, min_force_total_weights=0.65)
+SEARCH_AIM = ShapeBar(max_quadratic_rms=0.021, max_noisy_rms=0.034, earliest_peak=0.72,
+                      latest_peak=0.9, max_dip=0.005, max_midway=0.93, min_force_total_weights=0.65)
 
 #: Largest and smallest target angles a joint may be driven to (ankle, knee, hip, neck) [deg].
 JOINT_MAX_DEG = np.array([106.0, 180.0, 175.0, 150.0])
@@ -78,9 +82,11 @@ class ForceShape:
     midway: float  # the force half-way through the take-off / the peak
     min_total_weights: float
     quadratic_rms: float  # RMS misfit of the best (3.6) / RMS of the force
+    noisy_rms: float  # the same from angles with film noise (noisy_angle_misfit)
 
     def meets(self, bar: ShapeBar = SHAPE_BAR) -> bool:
         return (self.quadratic_rms <= bar.max_quadratic_rms
+                and self.noisy_rms <= bar.max_noisy_rms
                 and bar.earliest_peak <= self.peak_fraction <= bar.latest_peak
                 and self.max_dip <= bar.max_dip and self.midway <= bar.max_midway
                 and self.min_total_weights >= bar.min_force_total_weights)
@@ -97,6 +103,21 @@ def quadratic_misfit(force_n: NDArray[np.float64], knee_rad: NDArray[np.float64]
     coefficients, *_ = np.linalg.lstsq(design, force_n, rcond=None)
     misfit = design @ coefficients - force_n
     return float(np.sqrt(np.mean(misfit**2)) / np.sqrt(np.mean(force_n**2)))
+
+
+def noisy_angle_misfit(force_n: NDArray[np.float64], knee_rad: NDArray[np.float64],
+                       hip_rad: NDArray[np.float64], *, noise_deg: float = ANGLE_NOISE_DEG,
+                       draws: int = 4) -> float:
+    """:func:`quadratic_misfit` with filmed angles: fixed Gaussian noise of ``noise_deg``.
+
+    The mean over ``draws`` fixed noise draws (seeded: the same number each call). A
+    force that changes while the angles barely move (early in the extension) is what
+    makes it large: film angles cannot tell those instants apart.
+    """
+    noise = np.radians(noise_deg) * np.random.default_rng(0).standard_normal(
+        (draws, 2, force_n.size))
+    return float(np.mean([quadratic_misfit(force_n, knee_rad + dk, hip_rad + dh)
+                          for dk, dh in noise]))
 
 
 def force_shape(time_s: NDArray[np.float64], force_n: NDArray[np.float64],
@@ -117,6 +138,7 @@ def force_shape(time_s: NDArray[np.float64], force_n: NDArray[np.float64],
         midway=float(np.interp(0.5 * duration_s, time_s, force_n) / force_n[peak]),
         min_total_weights=float(force_n.min() / (total_mass_kg * GRAVITY_MPS2)),
         quadratic_rms=quadratic_misfit(force_n, posture[:, 1], posture[:, 2]),
+        noisy_rms=noisy_angle_misfit(force_n, posture[:, 1], posture[:, 2]),
     )
 
 
@@ -134,7 +156,7 @@ def simulated_shape(spec: SessionSpec) -> tuple[ForceShape, NDArray[np.float64]]
 
 def check() -> int:
     print(f"{'session':26} {'peak N':>7} {'BW':>5} {'BW+skis':>7} {'at':>5} {'dip':>6} "
-          f"{'min':>5} {'mid':>5} {'(3.6) rms':>9} {'v1, v2 at edge':>16}  bar")
+          f"{'min':>5} {'mid':>5} {'(3.6) rms':>9} {'noisy':>6} {'v1, v2 at edge':>16}  bar")
     failures = 0
     for spec in SESSIONS:
         shape, velocity = simulated_shape(spec)
@@ -143,7 +165,8 @@ def check() -> int:
         print(f"{spec.session_id:26} {shape.peak_n:7.0f} {shape.peak_body_weights:5.2f} "
               f"{shape.peak_total_weights:7.2f} {shape.peak_fraction:5.2f} "
               f"{shape.max_dip:6.3f} {shape.min_total_weights:5.2f} {shape.midway:5.2f} "
-              f"{100 * shape.quadratic_rms:8.2f}% {velocity[0]:8.2f} {velocity[1]:6.2f}  "
+              f"{100 * shape.quadratic_rms:8.2f}% {100 * shape.noisy_rms:5.1f}% "
+              f"{velocity[0]:8.2f} {velocity[1]:6.2f}  "
               f"{'ok' if ok else 'FAILS'}")
     return 1 if failures else 0
 
@@ -191,6 +214,8 @@ def search(spec: SessionSpec, *, generations: int = 150, seeds: tuple[int, ...] 
                         + np.sum(np.maximum(JOINT_MIN_DEG - targets, 0.0)))
         return (30.0 * shape.peak_total_weights + shape.quadratic_rms / aim.max_quadratic_rms
                 + 1e4 * max(0.0, shape.quadratic_rms - aim.max_quadratic_rms)
+                + shape.noisy_rms / aim.max_noisy_rms
+                + 1e4 * max(0.0, shape.noisy_rms - aim.max_noisy_rms)
                 + 1e3 * max(0.0, aim.earliest_peak - shape.peak_fraction)
                 + 1e3 * max(0.0, shape.peak_fraction - aim.latest_peak)
                 + 1e3 * max(0.0, shape.max_dip - aim.max_dip)
