@@ -9,10 +9,11 @@ from fit_synthetic import TRUE_FORCE, make_session, posture_at, true_com_velocit
 
 from skijump.core.body import LANDMARKS
 from skijump.core.records import ForceCoefficients, LiftDragTable
-from skijump.core.settings import Aerodynamics, InertiaSource
+from skijump.core.settings import Aerodynamics, ForceDomain, InertiaSource
 from skijump.errors import ConfigError, FitError
-from skijump.fit import fit_session
+from skijump.fit import fit_session, force_samples
 from skijump.fit.force import evaluate_force
+from skijump.optimize import solve
 
 START, END = 0.1, 0.3
 
@@ -116,10 +117,28 @@ def test_explicit_settings_win():
 
 @pytest.mark.parametrize("method", ["six-point", "least-squares"])
 def test_both_force_fits_run_through_fit_session(method):
-    fit = fit_session(make_session(force_fit=method))
+    fit = fit_session(make_session(force_fit=method, force_domain=ForceDomain.ANYWHERE))
     assert fit.force_fit.method == method
     assert fit.force_fit.rms_n < 10.0
     assert any("extrapolated" in w for w in fit.force_fit.warnings)
+    assert fit.problem.posture_limits_rad is None
+
+
+def test_the_optimum_is_kept_where_the_force_was_filmed():
+    fit = fit_session(make_session())  # force_domain = "filmed", the default
+    limits = np.degrees(fit.problem.posture_limits_rad)
+    samples = force_samples(fit.kinematics, fit.takeoff_start_s, fit.takeoff_end_s, fps=200.0)
+    theta0 = np.degrees(fit.problem.initial_posture_rad)
+    for i, angle in ((1, samples.knee_rad), (2, samples.hip_rad)):
+        assert limits[0, i] == pytest.approx(min(np.degrees(angle.min()), theta0[i]))
+        assert limits[1, i] == pytest.approx(max(np.degrees(angle.max()), theta0[i]))
+    assert np.all(np.isinf(limits[:, [0, 3]]))
+    assert not any("extrapolated" in w for w in fit.force_fit.warnings)
+    solution = solve(fit.problem)
+    knee_hip = np.degrees(solution.posture_rad[:, 1:3])
+    assert np.all(knee_hip >= limits[0, 1:3] - 1e-9) and np.all(knee_hip <= limits[1, 1:3] + 1e-9)
+    # The motion law heads for a straight knee (179°); the filmed range stops it short.
+    assert knee_hip[-1, 0] <= limits[1, 1] < 179.0
 
 
 def test_lift_drag_ratio_from_a_wind_tunnel_table():

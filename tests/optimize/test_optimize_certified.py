@@ -7,7 +7,7 @@ import logging
 
 import numpy as np
 import pytest
-from conftest import assert_not_beaten, exhaustive_best, perturbed, stage_programs
+from optimize_cases import assert_not_beaten, exhaustive_best, perturbed, stage_programs
 
 from skijump.core.records import ForceCoefficients
 from skijump.optimize import solve
@@ -147,7 +147,7 @@ def test_certified_proves_every_stage_of_an_ill_conditioned_force(ill_conditione
 
 
 def test_certified_proves_a_fitted_sample_session():
-    from conftest import REPO
+    from optimize_cases import REPO
 
     from skijump.fit import fit_session
     from skijump.ingest import read_session

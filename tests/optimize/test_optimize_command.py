@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import PAPER_PROBLEM
+from optimize_cases import PAPER_PROBLEM
 
 from skijump.ingest import read_problem
 from skijump.optimize.solve import MOMENTUM_MODELS

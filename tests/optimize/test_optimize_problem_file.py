@@ -6,7 +6,7 @@ import re
 
 import numpy as np
 import pytest
-from conftest import PAPER_PROBLEM
+from optimize_cases import PAPER_PROBLEM
 
 from skijump.core.settings import MomentumModel, SolverMethod, StageBox
 from skijump.errors import ConfigError

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import assert_not_beaten, exhaustive_best, perturbed, stage_programs
+from optimize_cases import assert_not_beaten, exhaustive_best, perturbed, stage_programs
 
 from skijump.core.settings import MomentumModel, SolverMethod, StageBox
 from skijump.errors import OptimizeError
@@ -136,6 +136,33 @@ def test_stage_boxes_by_hand(paper_problem):
                                   - np.radians([0, 0, 0, 100]))  # the neck angle decreases
     lower, upper = stage_box(falling, 1, falling.initial_posture_rad)
     assert upper[3] == falling.initial_posture_rad[3] and lower[3] < upper[3]
+
+
+def test_posture_limits_cut_every_stage_box_and_the_optimum_keeps_to_them(paper_problem):
+    from skijump.optimize.stage import stage_box
+
+    knee_hip_deg = np.array([[81.0, 37.0], [120.0, 100.0]])  # as a film's take-off range
+    limits = np.array([[-np.inf, *np.radians(knee_hip_deg[0]), -np.inf],
+                       [np.inf, *np.radians(knee_hip_deg[1]), np.inf]])
+    limited = dataclasses.replace(paper_problem, posture_limits_rad=limits)
+    free_lower, free_upper = stage_box(paper_problem, 6, paper_problem.initial_posture_rad)
+    lower, upper = stage_box(limited, 6, paper_problem.initial_posture_rad)
+    np.testing.assert_allclose(lower, np.clip(free_lower, *limits))
+    np.testing.assert_allclose(upper, np.clip(free_upper, *limits))
+    assert np.degrees(upper[1]) == pytest.approx(120.0)  # the law's knee is past 120° there
+    solution = solve(limited)
+    assert np.all(solution.optimality_gap_mps <= 1e-6)
+    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
+    knee_hip = np.degrees(solution.posture_rad[:, 1:3])
+    assert np.all(knee_hip <= knee_hip_deg[1] + 1e-9)
+    assert solution.speed_mps[-1] < solve(paper_problem).speed_mps[-1]
+
+
+@pytest.mark.parametrize("limits", [np.zeros((2, 3)), [[0.0] * 4, [-1.0] * 4],
+                                    [[np.nan] * 4, [1.0] * 4]])
+def test_posture_limits_must_be_ordered_pairs(paper_problem, limits):
+    with pytest.raises(ValueError, match=r"posture_limits_rad: expected \(2, 4\) lower <= upper"):
+        dataclasses.replace(paper_problem, posture_limits_rad=np.asarray(limits))
 
 
 def test_a_decreasing_angle_is_solved_within_its_box(paper_problem):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import TABLE1_CSV
+from optimize_cases import TABLE1_CSV
 
 from skijump.optimize.paper import (
     TABLE1_LIFT_DRAG,

@@ -271,6 +271,10 @@ def write_session_toml(path: Path, sampled: Sampled) -> None:
         'initial_posture_deg = "auto"',
         "final_posture_deg = { ankle = 90.0, knee = 179.0, hip = 146.0, neck = 169.0 }",
         f"friction_coefficient = {_toml_number(spec.friction_coefficient)}",
+        "# One take-off's samples lie on one path in (theta3, theta4): fit F along it, and keep",
+        "# the optimum where F was filmed (README, 'Reading the result').",
+        'force_fit = "along-path"',
+        'force_domain = "filmed"',
     ]
     path.write_text("\n".join(lines) + "\n")
 

@@ -132,6 +132,12 @@ class TakeoffProblem:
         ``angular_momentum = "exact"``, optional otherwise.
     method, grid_step_rad, stage_box, angular_momentum
         The solver choices (SESSION_FORMAT.md, ``[optimize]``).
+    posture_limits_rad
+        Lower and upper limit of each angle θ2..θ5 that every stage box is cut
+        to [rad], shape ``(2, 4)``, ±inf where there is none: fit sets the knee
+        and hip to the range filmed during take-off, where F(θ3, θ4) was
+        measured (``optimize.force_domain = "filmed"``). ``None``: no limits,
+        as in the paper.
     """
 
     total_mass_kg: float
@@ -152,8 +158,15 @@ class TakeoffProblem:
     grid_step_rad: float = float(np.radians(0.5))
     stage_box: StageBox = StageBox.ENVELOPE
     angular_momentum: MomentumModel = MomentumModel.PAPER
+    posture_limits_rad: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
+        if self.posture_limits_rad is not None:
+            limits = np.asarray(self.posture_limits_rad, dtype=np.float64)
+            if limits.shape != (2, 4) or np.any(np.isnan(limits)) or np.any(limits[0] > limits[1]):
+                raise ValueError(f"TakeoffProblem.posture_limits_rad: expected (2, 4) lower <= "
+                                 f"upper, got {limits!r}")
+            object.__setattr__(self, "posture_limits_rad", limits)
         for name in ("inertia_kgm2", "frontal_area_m2", "lift_drag_ratio",
                      "initial_velocity_mps", "initial_posture_rad", "final_posture_rad"):
             object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=np.float64))

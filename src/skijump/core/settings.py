@@ -33,6 +33,7 @@ __all__ = [
     "StageBox",
     "MomentumModel",
     "ForceFitMethod",
+    "ForceDomain",
     "InertiaSource",
     "Athlete",
     "Hill",
@@ -257,6 +258,13 @@ class ForceFitMethod(StrEnum):
     ALONG_PATH = "along-path"  # quadratic in the position along the samples' path only
 
 
+class ForceDomain(StrEnum):
+    """Where the optimum may draw on F(θ3, θ4) (``optimize.force_domain``)."""
+
+    FILMED = "filmed"  # knee and hip within the range filmed during take-off
+    ANYWHERE = "anywhere"  # the paper: wherever the motion law leads, F extrapolated
+
+
 class InertiaSource(StrEnum):
     """Where the segment inertias come from (``optimize.inertia``)."""
 
@@ -317,6 +325,7 @@ class OptimizeSettings:
     angular_momentum: MomentumModel = MomentumModel.PAPER
     stage_box: StageBox = StageBox.ENVELOPE
     force_fit: ForceFitMethod = ForceFitMethod.SIX_POINT
+    force_domain: ForceDomain = ForceDomain.FILMED
     gravity_mps2: float = 9.8
     air_density_kgpm3: float = 1.225
     inertia: InertiaSource = InertiaSource.REGRESSION
@@ -348,6 +357,7 @@ class OptimizeSettings:
             "angular_momentum": self.angular_momentum.value,
             "stage_box": self.stage_box.value,
             "force_fit": self.force_fit.value,
+            "force_domain": self.force_domain.value,
             "gravity_mps2": self.gravity_mps2,
             "air_density_kgpm3": self.air_density_kgpm3,
             "inertia": self.inertia.value if self.inertia_kgm2 is None
@@ -478,6 +488,7 @@ def parse_optimize(reader: TableReader | None, *, resolved: bool = False,
         angular_momentum=reader.choice("angular_momentum", MomentumModel, MomentumModel.PAPER),
         stage_box=reader.choice("stage_box", StageBox, StageBox.ENVELOPE),
         force_fit=reader.choice("force_fit", ForceFitMethod, ForceFitMethod.SIX_POINT),
+        force_domain=reader.choice("force_domain", ForceDomain, ForceDomain.FILMED),
         gravity_mps2=reader.number("gravity_mps2", 9.8, positive=True, maximum=20.0),
         air_density_kgpm3=reader.number("air_density_kgpm3", 1.225, positive=True,
                                         maximum=3.0),

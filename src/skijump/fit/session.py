@@ -35,7 +35,7 @@ from skijump.core.records import (
     Session,
     TakeoffProblem,
 )
-from skijump.core.settings import InertiaSource, check_stage_count
+from skijump.core.settings import ForceDomain, InertiaSource, check_stage_count
 from skijump.errors import FitError
 from skijump.fit.aero import interpolate_lift_drag
 from skijump.fit.anthropometry import segment_parameters, table_segments
@@ -139,17 +139,34 @@ def _fit_force(session: Session, samples: ForceSamples) -> ForceFitReport:
                        location="take-off window") from None
 
 
-def _extrapolation_warning(samples: ForceSamples, final_rad: NDArray[np.float64]) -> str | None:
+def force_domain_limits(samples: ForceSamples, initial_rad: NDArray[np.float64]
+                        ) -> NDArray[np.float64]:
+    """Posture limits [rad] (2, 4): knee and hip within their filmed take-off range.
+
+    The range of the synced samples, widened to take in θ⁰ (so that every
+    envelope stage box stays feasible); ankle and neck unlimited. For
+    ``optimize.force_domain = "filmed"``: F(θ3, θ4) is a fit to these samples
+    and is not evidence anywhere else (docs/model.md, "Where F is known").
+    """
+    limits = np.array([[-np.inf] * 4, [np.inf] * 4])
+    for i, angle in ((1, samples.knee_rad), (2, samples.hip_rad)):
+        limits[0, i] = min(float(angle.min()), float(initial_rad[i]))
+        limits[1, i] = max(float(angle.max()), float(initial_rad[i]))
+    return limits
+
+
+def _extrapolation_warning(samples: ForceSamples, final_rad: NDArray[np.float64],
+                           domain: ForceDomain) -> str | None:
     outside = [f"{key} {np.degrees(value):.1f} deg (filmed {np.degrees(lo):.1f}.."
                f"{np.degrees(hi):.1f})"
                for key, value, lo, hi in (
                    ("knee", final_rad[1], samples.knee_rad.min(), samples.knee_rad.max()),
                    ("hip", final_rad[2], samples.hip_rad.min(), samples.hip_rad.max()))
                if not lo <= value <= hi]
-    if not outside:
+    if not outside or domain is ForceDomain.FILMED:
         return None
     return ("F(theta3, theta4) is extrapolated: the final posture's " + ", ".join(outside)
-            + " lies outside the filmed samples")
+            + " lies outside the filmed samples (optimize.force_domain = 'anywhere')")
 
 
 def _lift_drag(session: Session, initial: NDArray[np.float64]) -> tuple[NDArray[np.float64], str]:
@@ -376,7 +393,8 @@ def fit_session(session: Session, /) -> FitResult:
 
     samples = force_samples(kinematics, events.start_s, events.end_s, fps=fps)
     report = _fit_force(session, samples)
-    extrapolated = _extrapolation_warning(samples, settings.final_posture_rad)
+    extrapolated = _extrapolation_warning(samples, settings.final_posture_rad,
+                                          settings.force_domain)
     if extrapolated is not None:
         logger.warning(extrapolated)
         report = dataclasses.replace(report, warnings=(*report.warnings, extrapolated))
@@ -403,6 +421,8 @@ def fit_session(session: Session, /) -> FitResult:
         grid_step_rad=float(np.radians(settings.grid_step_deg)),
         stage_box=settings.stage_box,
         angular_momentum=settings.angular_momentum,
+        posture_limits_rad=(force_domain_limits(samples, theta0)
+                            if settings.force_domain is ForceDomain.FILMED else None),
     )
     logger.info("fit %s: take-off %.4f..%.4f s, cut-off %.1f Hz, theta0 %s", session.session_id,
                 events.start_s, events.end_s, cutoff_hz, posture_to_degrees_dict(theta0))
