@@ -154,3 +154,10 @@ def crashing_task(task):
     if task.session_id == "crash":
         os.kill(os.getpid(), signal.SIGKILL)
     return fake_task(task)
+
+
+def pid_task(task):
+    """As :func:`fake_task`, and the worker's process id as the outcome's error text."""
+    import dataclasses
+
+    return dataclasses.replace(fake_task(task), error=str(os.getpid()))

@@ -98,3 +98,15 @@ def test_a_session_that_kills_its_worker_fails_alone(tmp_path):
     assert report.failed[0].session_id == "crash"
     assert report.failed[0].error == "the worker process running it died (killed, or out of " \
                                      "memory?)"
+
+
+def test_workers_are_replaced_after_their_share_of_sessions(tmp_path, monkeypatch):
+    from skijump.pipeline import batch
+
+    monkeypatch.setattr(batch, "SESSIONS_PER_WORKER", 2)  # rounds of 2 workers x 2 sessions
+    root = _sessions(tmp_path / "root", count=9, broken=())
+    report = run_batch(root, tmp_path / "out", workers=2, task=pipeline_fakes.pid_task)
+    assert sorted(o.session_id for o in report.outcomes) == [f"jump-{i:02d}" for i in range(9)]
+    assert report.count(Status.OK) == 9
+    pids = {o.error for o in report.outcomes}
+    assert len(pids) >= 5  # three rounds of at least two workers (the last has one session)

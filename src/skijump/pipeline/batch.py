@@ -242,6 +242,15 @@ def _init_worker(level: int) -> None:
     logging.basicConfig(level=level, handlers=[handler], force=True)
 
 
+#: Sessions a local worker process runs, on average, before a fresh pool takes over.
+#: rerun-sdk 0.41 keeps about 4 MB per recording written in a process until it exits
+#: (a worker grew 2.8 MB a session over 400 sessions), so a season's batch would grow
+#: without bound; a fresh pool costs its imports (~1.5 s) once per this many sessions.
+#: (Rounds of pools, not ``max_tasks_per_child``, which hung a 300-session batch here
+#: on Python 3.11.7.)
+SESSIONS_PER_WORKER = 32
+
+
 def _run_local(tasks: Sequence[SessionTask], task: Task, workers: int
                ) -> Iterator[SessionOutcome]:
     """Worker processes on this machine, ``workers`` at a time.
@@ -250,13 +259,16 @@ def _run_local(tasks: Sequence[SessionTask], task: Task, workers: int
     the whole pool. The sessions that may have been running in it are then
     run again one at a time, so the one that kills its worker is found and
     failed alone; the sessions that had not started go on in a fresh pool.
+    A pool runs at most :data:`SESSIONS_PER_WORKER` sessions a worker, then
+    a fresh one takes the rest.
     """
     queue = list(tasks)
     while queue:
-        cut_short = yield from _pool_round(queue, task, workers)
+        size = workers * SESSIONS_PER_WORKER
+        cut_short = yield from _pool_round(queue[:size], task, workers)
         # The pool hands out work first come, first served, at most workers + 1 at a
         # time (one queued ahead): of the sessions cut short, only the first can have run.
-        suspects, queue = cut_short[:workers + 1], cut_short[workers + 1:]
+        suspects, queue = cut_short[:workers + 1], cut_short[workers + 1:] + queue[size:]
         if suspects:
             logger.warning("a worker process died; running the %d sessions it may have "
                            "been running again, one at a time", len(suspects))
