@@ -32,7 +32,6 @@ bench/README.md says where it ran.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import platform
 import statistics
@@ -45,13 +44,14 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from skijump.core.records import ForceCoefficients, TakeoffProblem
+from skijump.core.records import TakeoffProblem
 from skijump.core.settings import SolverMethod
 from skijump.ingest import read_problem
 from skijump.optimize import solve_stages
 from skijump.optimize.certified import StageOptimum, solve_certified
 from skijump.optimize.grid import solve_grid
 from skijump.optimize.model import SEGMENT_DIRECTION_MATRIX, SEGMENT_DIRECTION_OFFSET
+from skijump.optimize.paper import perturbed_problem
 from skijump.optimize.solve import MOMENTUM_MODELS
 from skijump.optimize.stage import StageProgram
 
@@ -62,27 +62,6 @@ DEFAULT_SESSIONS = ["li-baoquan-k45", "li-baoquan-k45-c3d", "li-baoquan-k45-dltd
                     "li-baoquan-k45-hip-first", "kang-jian-k90"]
 
 StageSolve = Callable[[StageProgram], np.ndarray]
-
-
-def perturbed(problem: TakeoffProblem, rng: np.random.Generator) -> TakeoffProblem:
-    """The worked example with every input scattered (inertias, areas, K, force, postures...)."""
-
-    def scale(x, spread):
-        return np.asarray(x) * (1 + spread * rng.uniform(-1, 1, np.shape(x)))
-
-    return dataclasses.replace(
-        problem,
-        inertia_kgm2=scale(problem.inertia_kgm2, 0.3),
-        frontal_area_m2=scale(problem.frontal_area_m2, 0.3),
-        force=ForceCoefficients.from_array(scale(problem.force.as_array(), 0.02)),
-        lift_drag_ratio=scale(problem.lift_drag_ratio, 0.5),
-        initial_velocity_mps=problem.initial_velocity_mps + [rng.uniform(-1, 1),
-                                                             rng.uniform(0, 0.5)],
-        initial_posture_rad=problem.initial_posture_rad + np.radians(rng.uniform(-3, 3, 4)),
-        final_posture_rad=problem.final_posture_rad + np.radians(rng.uniform(-3, 3, 4)),
-        friction_coefficient=float(rng.uniform(0, 0.05)),
-        total_mass_kg=float(scale(problem.total_mass_kg, 0.1)),
-    )
 
 
 def slsqp(program: StageProgram) -> np.ndarray:
@@ -275,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
 
     base = read_problem(PAPER_PROBLEM)
     rng = np.random.default_rng(SEED)
-    problems = [base] + [perturbed(base, rng) for _ in range(args.problems - 1)]
+    problems = [base] + [perturbed_problem(base, rng) for _ in range(args.problems - 1)]
     all_methods = methods(Ipopt())
 
     print(f"machine: {platform.platform()}, {platform.processor() or platform.machine()}, "

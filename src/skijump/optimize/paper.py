@@ -9,14 +9,16 @@ transcription that the tests compare with this one.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from skijump.core.records import TakeoffProblem
+from skijump.core.records import ForceCoefficients, TakeoffProblem
 from skijump.optimize.model import frontal_area, normal_force, stage_velocity
 
 __all__ = ["TABLE1_LIFT_DRAG", "TABLE1_POSTURE_DEG", "TABLE1_VELOCITY_MPS", "TABLE1_SPEED_MPS",
-           "TABLE1_TAKEOFF_ANGLE_DEG", "replay_velocity"]
+           "TABLE1_TAKEOFF_ANGLE_DEG", "replay_velocity", "perturbed_problem"]
 
 #: K_1..K_9 as printed in Table 1's first column.
 TABLE1_LIFT_DRAG = np.array([0.078, 0.138, 0.209, 0.482, 0.517, 0.461, 0.185, 0.120, 0.120])
@@ -86,3 +88,29 @@ def replay_velocity(problem: TakeoffProblem, posture_rad: ArrayLike) -> NDArray[
             table_inclination_rad=problem.table_inclination_rad,
         )
     return velocity
+
+
+def perturbed_problem(problem: TakeoffProblem, rng: np.random.Generator) -> TakeoffProblem:
+    """``problem`` (the worked example) with every input scattered: for tests and benchmarks.
+
+    Inertias, frontal areas and K by up to ±30 %, ±30 % and ±50 %, the force
+    coefficients by ±2 %, the mass by ±10 %; v1⁰ by ±1 m/s, v2⁰ up to
+    +0.5 m/s; θ⁰ and θ^T by ±3°; μ up to 0.05. Uniform draws from ``rng``.
+    """
+
+    def scale(x: ArrayLike, spread: float) -> NDArray[np.float64]:
+        return np.asarray(x) * (1 + spread * rng.uniform(-1, 1, np.shape(x)))
+
+    return dataclasses.replace(
+        problem,
+        inertia_kgm2=scale(problem.inertia_kgm2, 0.3),
+        frontal_area_m2=scale(problem.frontal_area_m2, 0.3),
+        force=ForceCoefficients.from_array(scale(problem.force.as_array(), 0.02)),
+        lift_drag_ratio=scale(problem.lift_drag_ratio, 0.5),
+        initial_velocity_mps=problem.initial_velocity_mps + [rng.uniform(-1, 1),
+                                                             rng.uniform(0, 0.5)],
+        initial_posture_rad=problem.initial_posture_rad + np.radians(rng.uniform(-3, 3, 4)),
+        final_posture_rad=problem.final_posture_rad + np.radians(rng.uniform(-3, 3, 4)),
+        friction_coefficient=float(rng.uniform(0, 0.05)),
+        total_mass_kg=float(scale(problem.total_mass_kg, 0.1)),
+    )
