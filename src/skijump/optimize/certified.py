@@ -167,24 +167,22 @@ class RemainderBound:
     the whole stage box, where an extrapolated fit can reach 100 times the
     force at the optimum.
 
-    Attributes: ``drag_factor`` .. ``normal_offset`` α1, β1, c1, α2, β2, c2 of
-    the stage (:class:`~skijump.optimize.stage.StageProgram`); ``phase_matrix``
-    P (4, 3); ``area_weights`` S (4,) [m²]; ``force_hessian_pos`` H₊ and
-    ``force_hessian_neg`` H₋, (3, 3), positive semidefinite [N per unit y²];
-    ``area_max`` ΣS [m²], the most |A_r| can be.
+    Attributes: ``program`` the stage, whose ``drag_factor`` .. ``normal_offset``
+    are α1, β1, c1, α2, β2, c2 (:class:`~skijump.optimize.stage.StageProgram`);
+    ``phase_matrix`` P (4, 3); ``area_weights`` S (4,) [m²]; ``force_hessian_pos``
+    H₊ and ``force_hessian_neg`` H₋, (3, 3), positive semidefinite [N per unit y²].
     """
 
-    drag_factor: float
-    friction_factor: float
-    along_offset: float
-    lift_factor: float
-    force_factor: float
-    normal_offset: float
+    program: StageProgram
     phase_matrix: NDArray[np.float64]
     area_weights: NDArray[np.float64]
     force_hessian_pos: NDArray[np.float64]
     force_hessian_neg: NDArray[np.float64]
-    area_max: float
+
+    @property
+    def area_max(self) -> float:
+        """ΣS [m²], the most |A_r| can be."""
+        return float(self.area_weights.sum())
 
     @classmethod
     def from_program(cls, program: StageProgram,
@@ -194,17 +192,11 @@ class RemainderBound:
         pos, neg = _split_force_hessian(f.a, f.c, f.f)
         force_jacobian = to_posture[1:3]  # θ3, θ4 against y
         return cls(
-            drag_factor=program.drag_factor,
-            friction_factor=program.friction_factor,
-            along_offset=program.along_offset,
-            lift_factor=program.lift_factor,
-            force_factor=program.force_factor,
-            normal_offset=program.normal_offset,
+            program=program,
             phase_matrix=SEGMENT_DIRECTION_MATRIX @ to_posture,
             area_weights=np.abs(program.frontal_area_m2),
             force_hessian_pos=force_jacobian.T @ pos @ force_jacobian,
             force_hessian_neg=force_jacobian.T @ neg @ force_jacobian,
-            area_max=float(np.abs(program.frontal_area_m2).sum()),
         )
 
     def force_range(self, force_centre: NDArray[np.float64],
@@ -230,15 +222,14 @@ class RemainderBound:
         its value at the middle of the (A_r, F) rectangle ± the slopes times
         its half-sides.
         """
-        a1, b1, a2, b2 = self.drag_factor, self.friction_factor, self.lift_factor, \
-            self.force_factor
+        p = self.program
+        a1, b1, a2, b2 = p.drag_factor, p.friction_factor, p.lift_factor, p.force_factor
         area_half = self.area_max
         force_mid, force_half = 0.5 * (force_hi + force_lo), 0.5 * (force_hi - force_lo)
         cross = a1 * b1 + a2 * b2
-        k_mid = a2 * self.normal_offset - a1 * self.along_offset + cross * force_mid
+        k_mid = a2 * p.normal_offset - a1 * p.along_offset + cross * force_mid
         k_half = (a1 * a1 + a2 * a2) * area_half + abs(cross) * force_half
-        s_mid = b2 * self.normal_offset - b1 * self.along_offset + (b1 * b1 + b2 * b2) \
-            * force_mid
+        s_mid = b2 * p.normal_offset - b1 * p.along_offset + (b1 * b1 + b2 * b2) * force_mid
         s_half = abs(cross) * area_half + (b1 * b1 + b2 * b2) * force_half
         out = np.empty(force_mid.shape + (3,))
         out[..., 0] = np.abs(k_mid) + k_half
@@ -256,8 +247,9 @@ class RemainderBound:
         h_pos = _dot(step @ self.force_hessian_pos, step)
         h_neg = _dot(step @ self.force_hessian_neg, step)
         force_first = np.abs(_dot(step, force_gradient)) + h_pos + h_neg
-        e1 = abs(self.drag_factor) * area_first + abs(self.friction_factor) * force_first
-        e2 = abs(self.lift_factor) * area_first + abs(self.force_factor) * force_first
+        p = self.program
+        e1 = abs(p.drag_factor) * area_first + abs(p.friction_factor) * force_first
+        e2 = abs(p.lift_factor) * area_first + abs(p.force_factor) * force_first
         return 2.0 * (e1 * e1 + e2 * e2 + curvatures[..., 0] * area_second
                       + curvatures[..., 1] * h_pos + curvatures[..., 2] * h_neg)
 
