@@ -33,6 +33,7 @@ __all__ = [
     "LANDMARKS",
     "SEGMENTS",
     "SEGMENT_ENDS",
+    "unit_vector",
     "SegmentParameters",
     "segment_directions",
     "posture_from_directions",
@@ -254,7 +255,9 @@ def posture_from_landmarks(points_m: ArrayLike) -> NDArray[np.float64]:
     )
 
 
-def _unit(angle: NDArray[np.float64]) -> NDArray[np.float64]:
+def unit_vector(angle_rad: ArrayLike) -> NDArray[np.float64]:
+    """(cos φ, sin φ) of a direction φ [rad], shape ``(..., 2)``."""
+    angle = np.asarray(angle_rad, dtype=np.float64)
     return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
 
 
@@ -292,12 +295,12 @@ def joint_positions(
     )
     length = segments.length_m
     ankle = np.broadcast_to(np.asarray(ankle_m, dtype=np.float64), phi.shape[:-1] + (2,))
-    knee = ankle + length[1] * _unit(phi[..., 0])
-    hip = knee + length[2] * _unit(phi[..., 1])
-    shoulder = hip + length[3] * _unit(phi[..., 2])
-    head = shoulder + length[4] * _unit(phi[..., 3])
-    elbow = shoulder + length[5] * _unit(phi[..., 4])
-    wrist = elbow + length[6] * _unit(phi[..., 5])
+    knee = ankle + length[1] * unit_vector(phi[..., 0])
+    hip = knee + length[2] * unit_vector(phi[..., 1])
+    shoulder = hip + length[3] * unit_vector(phi[..., 2])
+    head = shoulder + length[4] * unit_vector(phi[..., 3])
+    elbow = shoulder + length[5] * unit_vector(phi[..., 4])
+    wrist = elbow + length[6] * unit_vector(phi[..., 5])
     return {"ankle": ankle, "knee": knee, "hip": hip, "shoulder": shoulder, "head": head,
             "elbow": elbow, "wrist": wrist}
 

@@ -15,6 +15,7 @@ from skijump.core.body import (
     SegmentParameters,
     posture_from_landmarks,
     system_com,
+    unit_vector,
 )
 
 __all__ = [
@@ -48,10 +49,6 @@ CHAIN: tuple[str, ...] = ("ankle", "knee", "hip", "shoulder", "head")
 #: Gauss–Newton steps of :func:`rigid_chain` (from the landmarks' own directions,
 #: the residual stops changing after three or four).
 CHAIN_ITERATIONS = 8
-
-
-def _unit(angle: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
 
 
 def rigid_chain(points_m: ArrayLike, /, lengths_m: ArrayLike) -> NDArray[np.float64]:
@@ -95,10 +92,11 @@ def rigid_chain(points_m: ArrayLike, /, lengths_m: ArrayLike) -> NDArray[np.floa
     # (m < j) is L_m u'(φ_m), by a the identity.
     reaches = np.tril(np.ones((5, 4)), k=-1)  # reaches[j, m]: body m lies before joint j
     for _ in range(CHAIN_ITERATIONS):
-        steps = length[:, np.newaxis] * _unit(phi)  # (n, 4, 2)
+        steps = length[:, np.newaxis] * unit_vector(phi)  # (n, 4, 2)
         joints = ankle[:, np.newaxis, :] + np.einsum("jm,nmk->njk", reaches, steps)
         residual = (joints - observed).reshape(-1, 10)
-        turn = (length[:, np.newaxis] * _unit(phi + 0.5 * np.pi)).transpose(0, 2, 1)  # (n, 2, 4)
+        # ∂(L u(φ))/∂φ = L u(φ + 90°), as (n, 2, 4)
+        turn = (length[:, np.newaxis] * unit_vector(phi + 0.5 * np.pi)).transpose(0, 2, 1)
         jac = np.zeros((p.shape[0], 5, 2, 6))
         jac[:, :, 0, 0] = 1.0
         jac[:, :, 1, 1] = 1.0
@@ -108,7 +106,7 @@ def rigid_chain(points_m: ArrayLike, /, lengths_m: ArrayLike) -> NDArray[np.floa
                                 -np.einsum("nri,nr->ni", jac, residual)[..., np.newaxis])[..., 0]
         ankle += delta[:, :2]
         phi += delta[:, 2:]
-    steps = length[:, np.newaxis] * _unit(phi)
+    steps = length[:, np.newaxis] * unit_vector(phi)
     joints = ankle[:, np.newaxis, :] + np.einsum("jm,nmk->njk", reaches, steps)
     for j, name in enumerate(CHAIN):
         p[:, _INDEX[name], :] = joints[:, j, :]
