@@ -192,17 +192,22 @@ def _follow_shift(anchor_px: NDArray[np.float64], edge: int) -> NDArray[np.float
     return np.column_stack([np.interp(rows, rows[ok], shift[ok, i]) for i in range(2)])
 
 
-def _focus(points_px: NDArray[np.float64], size_px: tuple[int, int], *,
-           margin: float = 0.35) -> tuple[float, float, float, float]:
-    """Where the figures are, widened by ``margin`` × their extent (the whole view if nowhere)."""
+def focus_region(points_px: NDArray[np.float64], size_px: tuple[int, int], *,
+                 margin: float = 0.35, above: float = 0.0) -> tuple[float, float, float, float]:
+    """Where the figures are, ``(x0, y0, x1, y1)`` [px] (the whole view if nowhere).
+
+    The points' bounding box widened on every side by ``margin``, and further
+    above them (y down) by ``above``, both fractions of its larger side.
+    """
     p = points_px.reshape(-1, 2)
     p = p[np.all(np.isfinite(p), axis=1)]
     if p.shape[0] == 0:
         width, height = size_px
         return 0.0, 0.0, float(width), float(height)
     low, high = p.min(axis=0), p.max(axis=0)
-    pad = margin * max(float(np.max(high - low)), 1.0)
-    return low[0] - pad, low[1] - pad, high[0] + pad, high[1] + pad
+    size = max(float(np.max(high - low)), 1.0)
+    pad = margin * size
+    return low[0] - pad, low[1] - pad - above * size, high[0] + pad, high[1] + pad
 
 
 def build_scene(session: Session, fit: FitResult, solution: StagedSolution) -> Scene:
@@ -272,7 +277,7 @@ def build_scene(session: Session, fit: FitResult, solution: StagedSolution) -> S
     follow = _follow_shift(apply_homography(view.table_to_view, ankle), edge)
     on_table_film = (takeoff_time >= 0.0) & (takeoff_time <= end)
     figures = np.concatenate([filmed_px, optimal_px], axis=1) + follow[:, np.newaxis, :]
-    focus = _focus(figures[on_table_film], view.size_px)
+    focus = focus_region(figures[on_table_film], view.size_px)
     return Scene(
         session_id=session.session_id,
         frame=kin.frame,

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from skijump.core.atomic import write_bytes_atomic
 from skijump.core.body import LANDMARKS, SEGMENT_ENDS
 from skijump.core.records import FitResult, Session, StagedSolution
-from skijump.viz.scene import FILMED_RGB, OPTIMAL_RGB, Scene, build_scene
+from skijump.viz.scene import FILMED_RGB, OPTIMAL_RGB, Scene, build_scene, focus_region
 from skijump.viz.summary import edge_summary
 from skijump.viz.video import read_frame
 
@@ -74,20 +74,6 @@ def _draw_legend(image: NDArray[np.uint8], scene: Scene, unit: float) -> None:
                     TEXT_BGR, thickness, cv2.LINE_AA)
 
 
-def _close_up(points_px: NDArray[np.float64], *, margin: float = 0.4,
-              legend: float = 0.45) -> tuple[float, float, float, float]:
-    """The region ``(x0, y0, x1, y1)`` [px] around the figures, with room for the legend.
-
-    ``margin`` and ``legend`` are fractions of the figures' larger extent: on every
-    side, and above them.
-    """
-    finite = points_px[np.all(np.isfinite(points_px), axis=-1)]
-    low, high = finite.min(axis=0), finite.max(axis=0)
-    size = max(float(np.max(high - low)), 1.0)
-    return (low[0] - margin * size, low[1] - (margin + legend) * size,
-            high[0] + margin * size, high[1] + margin * size)
-
-
 def draw_posture(scene: Scene, *, size_px: int = STILL_SIZE_PX) -> NDArray[np.uint8]:
     """The still as a BGR image: a close-up of both figures at the edge.
 
@@ -97,7 +83,9 @@ def draw_posture(scene: Scene, *, size_px: int = STILL_SIZE_PX) -> NDArray[np.ui
     """
     edge = scene.edge_index
     filmed, optimal = scene.filmed_px[edge], scene.optimal_px[edge]
-    x0, y0, x1, y1 = _close_up(np.concatenate([filmed, optimal]))
+    # Room above the figures for the legend.
+    x0, y0, x1, y1 = focus_region(np.concatenate([filmed, optimal]), scene.view.size_px,
+                                  margin=0.4, above=0.45)
     scale = size_px / max(x1 - x0, y1 - y0)
     size = (int(round((x1 - x0) * scale)), int(round((y1 - y0) * scale)))
     to_still = np.array([[scale, 0.0, -x0 * scale], [0.0, scale, -y0 * scale]])
