@@ -28,8 +28,18 @@ logger = logging.getLogger(__name__)
 JPEG_QUALITY = 75
 
 
+#: FFmpeg's own decoding threads: one. A film's frames are small and decoded in
+#: order; frame threading spent 1.7 times the CPU for a slower decode of the sample
+#: (0.108 against 0.062 s of CPU for its 73 frames), and the cores are better
+#: left to the JPEG encoding and to a batch's other workers.
+DECODER_THREADS = 1
+
+
 def _open(video: VideoSource) -> cv2.VideoCapture:
-    capture = cv2.VideoCapture(str(video.path))
+    capture = cv2.VideoCapture(str(video.path), cv2.CAP_ANY,
+                               [cv2.CAP_PROP_N_THREADS, DECODER_THREADS])
+    if not capture.isOpened():  # a backend that refuses the setting: its default
+        capture = cv2.VideoCapture(str(video.path))
     if not capture.isOpened():
         raise DataFileError("OpenCV could not open the video", file=video.path)
     return capture
