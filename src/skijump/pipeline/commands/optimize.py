@@ -7,21 +7,10 @@ import hashlib
 import logging
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from skijump.core.records import StagedSolution, TakeoffProblem
-from skijump.ingest import read_problem
-from skijump.optimize import solve
-from skijump.optimize.paper import (
-    TABLE1_LIFT_DRAG,
-    TABLE1_POSTURE_DEG,
-    TABLE1_SPEED_MPS,
-    TABLE1_TAKEOFF_ANGLE_DEG,
-    TABLE1_VELOCITY_MPS,
-    replay_velocity,
-)
-from skijump.pipeline.results import optimize_summary, write_optimize_summary, write_stages_csv
+if TYPE_CHECKING:
+    from skijump.core.records import StagedSolution, TakeoffProblem
 
 HELP = "solve the staged take-off programs NP(1..n) from a problem.toml"
 DESCRIPTION = """\
@@ -47,6 +36,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
+    # The stages load here, not at import: `skijump --help` needs none of them.
+    from skijump.ingest import read_problem
+    from skijump.optimize import solve
+    from skijump.pipeline.results import (
+        optimize_summary,
+        write_optimize_summary,
+        write_stages_csv,
+    )
+
     problem = read_problem(args.problem)
     solution = solve(problem)
     digest = hashlib.sha256(args.problem.read_bytes()).hexdigest()
@@ -64,6 +62,17 @@ def execute(args: argparse.Namespace) -> int:
 
 def compare_with_table1(problem: TakeoffProblem, solution: StagedSolution) -> str:
     """Our stages beside Table 1, then Table 1's postures replayed through our model."""
+    import numpy as np
+
+    from skijump.optimize.paper import (
+        TABLE1_LIFT_DRAG,
+        TABLE1_POSTURE_DEG,
+        TABLE1_SPEED_MPS,
+        TABLE1_TAKEOFF_ANGLE_DEG,
+        TABLE1_VELOCITY_MPS,
+        replay_velocity,
+    )
+
     if problem.stages != TABLE1_LIFT_DRAG.size:
         return (f"--compare-paper: the paper's Table 1 has {TABLE1_LIFT_DRAG.size} stages, "
                 f"this problem {problem.stages}; nothing to compare")
