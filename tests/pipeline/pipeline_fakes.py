@@ -156,6 +156,19 @@ def crashing_task(task):
     return fake_task(task)
 
 
+def crash_once_task(task):
+    """As :func:`fake_task`, but the session ``crash-once`` kills its first worker only.
+
+    The first attempt leaves a marker in OUT (never in the session folder), as an
+    innocent session would whose worker the OOM killer picked.
+    """
+    marker = task.out_root / ".crash-once-attempted"
+    if task.session_id == "crash-once" and not marker.exists():
+        marker.touch()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return fake_task(task)
+
+
 def pid_task(task):
     """As :func:`fake_task`, and the worker's process id as the outcome's error text."""
     import dataclasses

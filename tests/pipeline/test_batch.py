@@ -1,5 +1,6 @@
 """The batch's machinery on stand-in stages (the real stages: test_end_to_end.py)."""
 
+import collections
 import csv
 import shutil
 
@@ -100,13 +101,23 @@ def test_a_session_that_kills_its_worker_fails_alone(tmp_path):
                                      "memory?)"
 
 
+def test_a_session_whose_worker_dies_once_is_tried_again(tmp_path):
+    root = _sessions(tmp_path / "root", count=4, broken=())
+    pipeline_fakes.make_session(root, "crash-once")
+    report = run_batch(root, tmp_path / "out", workers=2, task=pipeline_fakes.crash_once_task)
+    assert (tmp_path / "out" / ".crash-once-attempted").exists()  # it did kill a worker
+    assert report.count(Status.OK) == 5
+    assert not report.failed
+
+
 def test_workers_are_replaced_after_their_share_of_sessions(tmp_path, monkeypatch):
     from skijump.pipeline import batch
 
-    monkeypatch.setattr(batch, "SESSIONS_PER_WORKER", 2)  # rounds of 2 workers x 2 sessions
+    monkeypatch.setattr(batch, "SESSIONS_PER_WORKER", 2)  # each worker runs 2, then a fresh one
     root = _sessions(tmp_path / "root", count=9, broken=())
     report = run_batch(root, tmp_path / "out", workers=2, task=pipeline_fakes.pid_task)
     assert sorted(o.session_id for o in report.outcomes) == [f"jump-{i:02d}" for i in range(9)]
     assert report.count(Status.OK) == 9
-    pids = {o.error for o in report.outcomes}
-    assert len(pids) >= 5  # three rounds of at least two workers (the last has one session)
+    sessions_per_pid = collections.Counter(o.error for o in report.outcomes)
+    assert max(sessions_per_pid.values()) == 2
+    assert len(sessions_per_pid) >= 5

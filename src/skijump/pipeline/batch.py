@@ -8,7 +8,8 @@ either in worker processes on this machine or on a Dask distributed cluster.
 - Incremental: a session whose input hash matches its complete earlier
   results is skipped (``force`` redoes it).
 - Isolated: a failing session becomes a ``failed`` row with its one-line error;
-  the others go on.
+  the others go on. A session whose worker process dies is tried once more in
+  a fresh worker, and fails if that one dies too.
 - Resumable: every outcome is appended to a journal in OUT as it arrives. A
   batch killed half way leaves the journal behind; the next batch carries the
   journal's outcomes over (when their inputs are unchanged) instead of redoing
@@ -29,8 +30,9 @@ import math
 import multiprocessing
 import os
 import time
-from collections.abc import Callable, Generator, Iterable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -242,69 +244,111 @@ def _init_worker(level: int) -> None:
     logging.basicConfig(level=level, handlers=[handler], force=True)
 
 
-#: Sessions a local worker process runs, on average, before a fresh pool takes over.
+#: Sessions a local worker process runs before a fresh one takes its place.
 #: rerun-sdk 0.41 keeps about 4 MB per recording written in a process until it exits
 #: (a worker grew 2.8 MB a session over 400 sessions), so a season's batch would grow
-#: without bound; a fresh pool costs its imports (~1.5 s) once per this many sessions.
-#: (Rounds of pools, not ``max_tasks_per_child``, which hung a 300-session batch here
-#: on Python 3.11.7.)
+#: without bound. (Replaced here, not by ``max_tasks_per_child``, which hung a
+#: 300-session batch on Python 3.11.7.)
 SESSIONS_PER_WORKER = 32
+
+#: Imported once by the fork server, so that a fresh worker starts with them loaded
+#: (2.0 of its 2.5 s of imports). Not rerun-sdk: its Tokio runtime starts threads at
+#: import, and a runtime does not survive ``fork``; each worker imports it itself.
+WORKER_PRELOAD = ("numpy", "scipy.signal", "pandas", "cv2", "skijump.ingest",
+                  "skijump.fit", "skijump.optimize", "skijump.pipeline.session")
+
+
+def _worker_context() -> multiprocessing.context.BaseContext:
+    """Workers from a fork server (or fresh interpreters where there is none).
+
+    Not by forking this process, so that they do not inherit the batch lock's
+    descriptor: a killed batch must release it even while a worker lives on.
+    """
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(list(WORKER_PRELOAD))  # no effect once it runs
+    return context
+
+
+class _Lane:
+    """One worker process at a time, one session at a time.
+
+    A lane's worker is replaced after :data:`SESSIONS_PER_WORKER` sessions, or
+    when it dies; the other lanes go on meanwhile, so a batch never waits for
+    all its workers to finish a round.
+    """
+
+    def __init__(self, context: multiprocessing.context.BaseContext, level: int) -> None:
+        self._context, self._level = context, level
+        self._pool = self._new_pool()
+        self._sessions = 0
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=1, mp_context=self._context,
+                                   initializer=_init_worker, initargs=(self._level,))
+
+    def submit(self, task: Task, session: SessionTask) -> Future[SessionOutcome]:
+        if self._sessions >= SESSIONS_PER_WORKER:
+            self.replace()
+        self._sessions += 1
+        return self._pool.submit(task, session)
+
+    def replace(self) -> None:
+        """Let the worker exit (in the background) and start a fresh one."""
+        self._pool.shutdown(wait=False)
+        self._pool, self._sessions = self._new_pool(), 0
+
+    def close(self, *, wait: bool) -> None:
+        self._pool.shutdown(wait=wait, cancel_futures=True)
 
 
 def _run_local(tasks: Sequence[SessionTask], task: Task, workers: int
                ) -> Iterator[SessionOutcome]:
-    """Worker processes on this machine, ``workers`` at a time.
+    """Worker processes on this machine, ``workers`` lanes of one session at a time.
 
-    A worker that dies (the OOM killer, a crash in a native library) breaks
-    the whole pool. The sessions that may have been running in it are then
-    run again one at a time, so the one that kills its worker is found and
-    failed alone; the sessions that had not started go on in a fresh pool.
-    A pool runs at most :data:`SESSIONS_PER_WORKER` sessions a worker, then
-    a fresh one takes the rest.
+    A worker that dies (the OOM killer, a crash in a native library) takes
+    down only the one session it was running, which is known exactly: that
+    session is tried once more in a fresh worker, and fails if its worker dies
+    again. The other sessions are not affected.
     """
-    queue = list(tasks)
-    while queue:
-        size = workers * SESSIONS_PER_WORKER
-        cut_short = yield from _pool_round(queue[:size], task, workers)
-        # The pool hands out work first come, first served, at most workers + 1 at a
-        # time (one queued ahead): of the sessions cut short, only the first can have run.
-        suspects, queue = cut_short[:workers + 1], cut_short[workers + 1:] + queue[size:]
-        if suspects:
-            logger.warning("a worker process died; running the %d sessions it may have "
-                           "been running again, one at a time", len(suspects))
-        for suspect in suspects:
-            if (yield from _pool_round([suspect], task, 1)):
-                yield SessionOutcome(
-                    session_id=suspect.session_id, session_dir=suspect.session_dir,
-                    status=Status.FAILED, error="the worker process running it died (killed, "
-                                                "or out of memory?)")
-
-
-def _pool_round(tasks: Sequence[SessionTask], task: Task, workers: int
-                ) -> Generator[SessionOutcome, None, list[SessionTask]]:
-    """Run ``tasks`` in one pool, yielding outcomes; return those a dead worker cut short.
-
-    Workers start from a fork server (or fresh interpreters where there is
-    none), not by forking this process, so they do not inherit the batch lock's
-    descriptor: a killed batch must release it even while a worker lives on.
-    """
-    methods = multiprocessing.get_all_start_methods()
-    context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    context = _worker_context()
     level = logging.getLogger().getEffectiveLevel()
-    cut_short: list[int] = []
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context, initializer=_init_worker,
-                             initargs=(level,)) as pool:
-        futures = {pool.submit(task, t): i for i, t in enumerate(tasks)}
-        try:
-            for future in as_completed(futures):
-                if isinstance(future.exception(), BrokenProcessPool):
-                    cut_short.append(futures[future])
+    queue = deque(tasks)
+    died_once: set[Path] = set()
+    running: dict[Future[SessionOutcome], tuple[_Lane, SessionTask]] = {}
+    lanes = [_Lane(context, level) for _ in range(min(workers, len(queue)))]
+    try:
+        for lane in lanes:
+            session = queue.popleft()
+            running[lane.submit(task, session)] = (lane, session)
+        while running:
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in done:
+                lane, session = running.pop(future)
+                if not isinstance(future.exception(), BrokenProcessPool):
+                    yield _result(future, session)
                 else:
-                    yield _result(future, tasks[futures[future]])
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-    return [tasks[i] for i in sorted(cut_short)]
+                    lane.replace()
+                    if session.session_dir in died_once:
+                        yield SessionOutcome(
+                            session_id=session.session_id, session_dir=session.session_dir,
+                            status=Status.FAILED, error="the worker process running it died "
+                                                        "(killed, or out of memory?)")
+                    else:  # the OOM killer may have picked an innocent one: once more
+                        logger.warning("%s: the worker process running it died; trying it "
+                                       "once more", session.session_dir)
+                        died_once.add(session.session_dir)
+                        queue.appendleft(session)
+                if queue:
+                    session = queue.popleft()
+                    running[lane.submit(task, session)] = (lane, session)
+    except BaseException:
+        for lane in lanes:
+            lane.close(wait=False)
+        raise
+    for lane in lanes:
+        lane.close(wait=True)
 
 
 def _run_dask(tasks: Sequence[SessionTask], task: Task, scheduler: str
@@ -440,6 +484,9 @@ def run_batch(
                 if on_outcome is not None:
                     on_outcome(outcome)
 
+        # Again at the end: a worker of a batch killed just before this one may still
+        # have been dying (its pid alive) at the first sweep.
+        remove_stale_partials(out_root)
         outcomes.sort(key=lambda o: (o.session_id, str(o.session_dir)))
         batch_csv = out_root / BATCH_CSV
         write_batch_csv(batch_csv, outcomes)
