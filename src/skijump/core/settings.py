@@ -17,7 +17,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Literal, TypeVar, overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -190,6 +190,12 @@ class TableReader:
             self.check_number(f"{name}[{i}]", v, positive=positive, minimum=minimum)
             for i, v in enumerate(value)
         )
+
+    @overload
+    def table(self, name: str, *, required: Literal[True] = True) -> TableReader: ...
+
+    @overload
+    def table(self, name: str, *, required: bool) -> TableReader | None: ...
 
     def table(self, name: str, *, required: bool = True) -> TableReader | None:
         """A sub-table as its own reader (``None`` when optional and absent)."""

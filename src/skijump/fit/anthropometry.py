@@ -314,5 +314,6 @@ def segment_parameters(
     fraction = np.array(table.com_fraction)
     fraction[0] = 0.5  # unused: B1's centre is ski_com_m
     return SegmentParameters(mass_kg=mass, length_m=length, com_fraction=fraction,
-                             inertia_kgm2=inertia, arm_offset_rad=arm_offset_rad,
-                             ski_com_m=ski_com_m)
+                             inertia_kgm2=inertia,
+                             arm_offset_rad=np.asarray(arm_offset_rad, dtype=np.float64),
+                             ski_com_m=np.asarray(ski_com_m, dtype=np.float64))

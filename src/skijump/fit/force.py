@@ -205,7 +205,7 @@ class SixPointChoice(StrEnum):
 def _interpolant(rows: NDArray[np.float64], force: NDArray[np.float64],
                  six: Sequence[int]) -> NDArray[np.float64] | None:
     try:
-        return np.linalg.solve(rows[list(six)], force[list(six)])
+        return np.asarray(np.linalg.solve(rows[list(six)], force[list(six)]), dtype=np.float64)
     except np.linalg.LinAlgError:
         return None
 

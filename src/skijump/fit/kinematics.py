@@ -101,9 +101,10 @@ def rigid_chain(points_m: ArrayLike, /, lengths_m: ArrayLike) -> NDArray[np.floa
         jac[:, :, 0, 0] = 1.0
         jac[:, :, 1, 1] = 1.0
         jac[..., 2:] = reaches[np.newaxis, :, np.newaxis, :] * turn[:, np.newaxis, :, :]
-        jac = jac.reshape(-1, 10, 6)
-        delta = np.linalg.solve(np.einsum("nri,nrj->nij", jac, jac),
-                                -np.einsum("nri,nr->ni", jac, residual)[..., np.newaxis])[..., 0]
+        jac_rows = jac.reshape(-1, 10, 6)
+        delta = np.linalg.solve(np.einsum("nri,nrj->nij", jac_rows, jac_rows),
+                                -np.einsum("nri,nr->ni", jac_rows, residual)[..., np.newaxis]
+                                )[..., 0]
         ankle += delta[:, :2]
         phi += delta[:, 2:]
     steps = length[:, np.newaxis] * unit_vector(phi)

@@ -142,11 +142,11 @@ def parse_table(text: str, *, file: str, header_contains: Sequence[str] = (),
     if header_contains:
         for k, (line_no, line) in enumerate(numbered):
             try:
-                cells = {c.strip() for c in _split(line, _delimiter(line), file=file,
+                names = {c.strip() for c in _split(line, _delimiter(line), file=file,
                                                    line_no=line_no)}
             except DataFileError:  # a header-block line with a stray quote
                 continue
-            if all(name in cells for name in header_contains):
+            if all(name in names for name in header_contains):
                 start = k
                 break
         else:

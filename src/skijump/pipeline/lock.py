@@ -14,12 +14,13 @@ import datetime as dt
 import json
 import os
 import socket
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 __all__ = ["LOCK_NAME", "BatchLocked", "batch_lock"]
 
-if os.name == "nt":
+if sys.platform == "win32":
     import msvcrt
 
     def _try_lock(fd: int) -> bool:

@@ -204,7 +204,7 @@ def remove_stale_partials(out_root: Path, session_id: str | None = None) -> list
     host), or, made on another host (a cluster worker), when it is older than
     :data:`FOREIGN_PARTIAL_AGE_S`. ``session_id`` limits the sweep to one session.
     """
-    removed = []
+    removed: list[Path] = []
     here = _host_tag()
     try:
         entries = list(out_root.iterdir())
