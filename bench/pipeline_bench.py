@@ -12,7 +12,12 @@ Run from the repository root::
 2. A batch of ``--sessions`` copies of the sample with 1 and 2 local workers and
    through a local Dask cluster (2 worker processes, 1 thread each), from an
    empty output folder each time: wall time and speed-up over 1 worker.
-3. Peak memory over ``--memory-sessions`` sessions (2 workers, by default with a
+3. The machine's own ceiling for that speed-up, without the batch: ``--sessions
+   // 10`` sessions run back to back (read, fit, optimize, recording, still) in
+   one process and in each of two processes at once, with and without the film
+   in the recording. Twice the one-process time over the two-process time is the
+   most any 2-worker batch can reach here.
+4. Peak memory over ``--memory-sessions`` sessions (2 workers, by default with a
    coarse grid solver so that many sessions pass quickly): the resident
    memory of the batch process and its workers, sampled as sessions finish, at
    the first, middle and last tenth of the batch. Flat means no growth per session.
@@ -34,6 +39,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import psutil
 
@@ -110,6 +116,55 @@ def bench_batch(root: Path, work: Path) -> dict[str, float]:
             "speed-up 2 workers / 1": one / two, "speed-up dask / 1": one / dask}
 
 
+def _stage_loop(sample: Path, count: int, film: bool, results: Any) -> None:
+    """``count`` sessions through the stages in this process; puts seconds a session."""
+    import tempfile as _tempfile
+
+    from skijump import fit, ingest, optimize, viz
+    from skijump.viz import recording
+
+    if not film:
+        recording.jpeg_frames = lambda *args, **kwargs: iter(())
+    out = Path(_tempfile.mkdtemp(prefix="skijump-ceiling-"))
+
+    def one(i: int) -> None:
+        session = ingest.read_session(sample)
+        fitted = fit.fit_session(session)
+        solution = optimize.solve(fitted.problem)
+        viz.write_recording(out / f"{i}.rrd", session, fitted, solution)
+        viz.write_posture_png(out / f"{i}.png", session, fitted, solution)
+
+    one(-1)  # imports and first-call costs, not timed
+    started = time.perf_counter()
+    for i in range(count):
+        one(i)
+    results.put((time.perf_counter() - started) / count)
+    shutil.rmtree(out)
+
+
+def bench_ceiling(sample: Path, count: int) -> dict[str, float]:
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    found: dict[str, float] = {}
+    for film in (True, False):
+        per_session = {}
+        for processes in (1, 2):
+            results = context.Queue()
+            workers = [context.Process(target=_stage_loop, args=(sample, count, film, results))
+                       for _ in range(processes)]
+            for w in workers:
+                w.start()
+            per_session[processes] = statistics.mean(results.get() for _ in workers)
+            for w in workers:
+                w.join()
+        label = "with the film" if film else "without the film"
+        found[f"{label}: 1 process [s a session]"] = per_session[1]
+        found[f"{label}: each of 2 processes [s a session]"] = per_session[2]
+        found[f"{label}: ceiling 2 x t1 / t2"] = 2 * per_session[1] / per_session[2]
+    return found
+
+
 def _tree_rss_mb() -> float:
     me = psutil.Process()
     total = 0
@@ -143,7 +198,8 @@ def main() -> None:
                         help="the batch's solver: the sample's own (certified) or a coarse "
                              "grid, to measure the pipeline's overhead (default: %(default)s)")
     parser.add_argument("--memory-solver", choices=SOLVERS, default="grid5")
-    parser.add_argument("--skip", nargs="*", default=(), choices=("run", "batch", "memory"))
+    parser.add_argument("--skip", nargs="*", default=(),
+                        choices=("run", "batch", "ceiling", "memory"))
     args = parser.parse_args()
     results: dict[str, object] = {"sizes": {"repeat": args.repeat, "sessions": args.sessions,
                                             "memory_sessions": args.memory_sessions,
@@ -159,6 +215,9 @@ def main() -> None:
             root = make_copies(args.sample, work / "batch-sessions", args.sessions, args.solver)
             results["batch"] = bench_batch(root, work)
             print(json.dumps(results["batch"], indent=2), flush=True)
+        if "ceiling" not in args.skip:
+            results["ceiling"] = bench_ceiling(args.sample, max(2, args.sessions // 10))
+            print(json.dumps(results["ceiling"], indent=2), flush=True)
         if "memory" not in args.skip:
             root = make_copies(args.sample, work / "memory-sessions", args.memory_sessions,
                                args.memory_solver)
