@@ -68,6 +68,12 @@ BAD = [
     (r"^stages = 9", "stages = 9\nstagess = 9", r"optimize\.stagess: unknown key"),
     (r"^format = 1", "format = 1\ncomment = 'x'", r"problem\.toml: comment: unknown key"),
     (r"^units = \"gf\"", 'units = "gf"\nscale = 2', r"force\.scale: unknown key"),
+    # session-only keys
+    (r"^stages = 9", 'stages = 9\nforce_fit = "along-path"',
+     r"optimize\.force_fit: has no meaning in a problem\.toml \(F is the \[force\] "
+     r"coefficients given, and there is no film\); remove it"),
+    (r"^stages = 9", 'stages = 9\nforce_domain = "filmed"',
+     r"optimize\.force_domain: has no meaning in a problem\.toml"),
     # wrong types
     (r"^body_mass_kg = 62.0", 'body_mass_kg = "62"',
      r"athlete\.body_mass_kg: expected a number, found string '62'"),

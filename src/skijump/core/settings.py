@@ -481,6 +481,11 @@ def parse_optimize(reader: TableReader | None, *, resolved: bool = False,
             raise reader.error("inertia", f"expected explicit inertias "
                                           f"{{{', '.join(INERTIA_KEYS)}}} in kg*m^2, "
                                           f"found {inertia.value!r}")
+    if resolved:  # problem.toml: F is given, so nothing is fitted and nothing was filmed
+        for key in ("force_fit", "force_domain"):
+            if reader.has(key):
+                raise reader.error(key, "has no meaning in a problem.toml (F is the [force] "
+                                        "coefficients given, and there is no film); remove it")
     settings = OptimizeSettings(
         method=reader.choice("method", SolverMethod, SolverMethod.CERTIFIED),
         grid_step_deg=reader.number("grid_step_deg", 0.5, positive=True, maximum=10.0),
