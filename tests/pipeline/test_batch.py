@@ -2,6 +2,7 @@
 
 import collections
 import csv
+import os
 import shutil
 
 import pipeline_fakes
@@ -69,6 +70,30 @@ def test_failures_isolated_then_incremental_then_forced(season, tmp_path):
     forced = _batch(season, out, workers=1, force=True)
     assert forced.count(Status.OK) == 4
     assert {p: p.stat().st_mtime_ns for p in out.glob("*/summary.json")} != stamps
+
+
+def test_results_published_but_not_journalled_by_a_killed_batch_count_as_ok(season, tmp_path):
+    out = tmp_path / "out"
+    _batch(season, out, workers=2)
+    reference = _table(out / "batch.csv")
+    # As if killed after the results were published and before their outcomes reached the
+    # journal: a journal with nothing in it, the start marker older than every result.
+    (out / "batch.csv").unlink()
+    (out / ".skijump-batch.journal").write_text("")
+    (out / ".skijump-batch.started").touch()
+    oldest = min(p.stat().st_mtime_ns for p in out.glob("*/summary.json"))
+    os.utime(out / ".skijump-batch.started", ns=(oldest - 10**9, oldest - 10**9))
+
+    report = _batch(season, out, workers=2)
+    assert report.resumed == 4
+    assert _table(out / "batch.csv") == reference  # ok, not skipped
+    seconds = {r["session_id"]: r["seconds"] for r in _table(out / "batch.csv", drop=())}
+    assert [seconds[r["session_id"]] for r in reference if r["status"] == "ok"] == [""] * 4
+    assert not (out / ".skijump-batch.started").exists()
+
+    # A later batch, not a resumption: the same results are skipped.
+    again = _batch(season, out, workers=2)
+    assert (again.resumed, again.count(Status.SKIPPED)) == (0, 4)
 
 
 def test_duplicate_session_ids_fail_instead_of_overwriting(tmp_path):

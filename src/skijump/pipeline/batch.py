@@ -14,7 +14,10 @@ either in worker processes on this machine or on a Dask distributed cluster.
   batch killed half way leaves the journal behind; the next batch carries the
   journal's outcomes over (when their inputs are unchanged) instead of redoing
   them, so it ends with the same ``batch.csv`` as a batch that was never
-  interrupted. The journal is removed once ``batch.csv`` is written.
+  interrupted. A session whose results the killed batch published but had not
+  yet journalled is carried over too, as ``ok`` (its time unknown): its
+  ``summary.json`` is newer than the batch's start marker. The journal and the
+  marker are removed once ``batch.csv`` is written.
 - ``batch.csv`` is written whole at the end, one row per session, sorted by
   session id.
 """
@@ -58,6 +61,7 @@ __all__ = [
     "BATCH_COLUMNS",
     "BATCH_CSV",
     "JOURNAL_NAME",
+    "STARTED_NAME",
     "SessionTask",
     "BatchReport",
     "default_workers",
@@ -73,6 +77,9 @@ BATCH_CSV = "batch.csv"
 #: How long to try reaching a Dask scheduler before giving up [s].
 SCHEDULER_TIMEOUT_S = 20.0
 JOURNAL_NAME = ".skijump-batch.journal"
+#: Made when a batch starts afresh, kept through its resumptions: results newer than it
+#: are that batch's own work (its file time, so the disk's clock compares both).
+STARTED_NAME = ".skijump-batch.started"
 #: OUTPUTS.md, ``batch.csv``.
 BATCH_COLUMNS: tuple[str, ...] = ("session_id", "status", "error", "input_hash",
                                   "final_speed_mps", "takeoff_angle_deg", "speed_gain_mps",
@@ -181,25 +188,29 @@ def write_batch_csv(path: str | Path, outcomes: Sequence[SessionOutcome]) -> Non
     for o in outcomes:
         writer.writerow([o.session_id, o.status.value, o.error, o.input_hash,
                          _cell(o.final_speed_mps), _cell(o.takeoff_angle_deg),
-                         _cell(o.speed_gain_mps), f"{o.seconds:.3f}"])
+                         _cell(o.speed_gain_mps),
+                         f"{o.seconds:.3f}" if math.isfinite(o.seconds) else ""])
     write_text_atomic(path, buffer.getvalue())
 
 
 # --- the journal of an unfinished batch ---------------------------------------------------
+
+_FLOAT_FIELDS = ("final_speed_mps", "takeoff_angle_deg", "speed_gain_mps", "seconds")
+
 
 def _outcome_to_json(outcome: SessionOutcome) -> str:
     data = {f.name: getattr(outcome, f.name) for f in fields(outcome)}
     data["session_dir"] = str(outcome.session_dir)
     data["results_dir"] = None if outcome.results_dir is None else str(outcome.results_dir)
     data["status"] = outcome.status.value
-    for key in ("final_speed_mps", "takeoff_angle_deg", "speed_gain_mps"):
+    for key in _FLOAT_FIELDS:
         data[key] = data[key] if math.isfinite(data[key]) else None
     return json.dumps(data, allow_nan=False)
 
 
 def _outcome_from_json(line: str) -> SessionOutcome:
     data = json.loads(line)
-    for key in ("final_speed_mps", "takeoff_angle_deg", "speed_gain_mps"):
+    for key in _FLOAT_FIELDS:
         data[key] = math.nan if data[key] is None else float(data[key])
     data["session_dir"] = Path(data["session_dir"])
     data["results_dir"] = None if data["results_dir"] is None else Path(data["results_dir"])
@@ -232,6 +243,38 @@ def _still_valid(outcome: SessionOutcome, task: SessionTask) -> bool:
     if outcome.status is Status.FAILED:
         return True
     return current_summary(task.out_root / outcome.session_id, digest) is not None
+
+
+def _published_since(task: SessionTask, started_ns: int) -> SessionOutcome | None:
+    """The outcome of a session the interrupted batch finished but did not journal.
+
+    Its results are current and were written after the batch started; how long
+    it took was lost with the kill.
+    """
+    results_dir = task.out_root / task.session_id
+    digest = _safe_hash(task.session_dir)
+    summary = current_summary(results_dir, digest) if digest else None
+    try:
+        written_ns = (results_dir / "summary.json").stat().st_mtime_ns
+    except OSError:
+        return None
+    if summary is None or written_ns < started_ns:
+        return None
+    return SessionOutcome.from_summary(summary, session_dir=task.session_dir, status=Status.OK,
+                                       seconds=math.nan, results_dir=results_dir)
+
+
+def _batch_started_ns(out_root: Path, *, resuming: bool) -> int | None:
+    """The start of the batch being resumed (``None`` if unknown), or mark a fresh start."""
+    marker = out_root / STARTED_NAME
+    if not resuming:
+        out_root.mkdir(parents=True, exist_ok=True)
+        marker.touch()
+        return None
+    try:
+        return marker.stat().st_mtime_ns
+    except FileNotFoundError:
+        return None
 
 
 # --- where the sessions run ---------------------------------------------------------------
@@ -447,6 +490,7 @@ def run_batch(
         tasks = [SessionTask(d, out_root, force, peek_session_id(d))
                  for d in find_sessions(root, exclude=[out_root])]
         journal_path = out_root / JOURNAL_NAME
+        started_ns = _batch_started_ns(out_root, resuming=journal_path.exists())
         recorded = _read_journal(journal_path)
         duplicates = _duplicates(tasks)
 
@@ -460,6 +504,9 @@ def run_batch(
                                                input_hash=_safe_hash(t.session_dir)))
             elif t.session_dir in recorded and _still_valid(recorded[t.session_dir], t):
                 outcomes.append(recorded[t.session_dir])
+                resumed += 1
+            elif started_ns is not None and (done := _published_since(t, started_ns)):
+                outcomes.append(done)
                 resumed += 1
             else:
                 pending.append(t)
@@ -491,4 +538,5 @@ def run_batch(
         batch_csv = out_root / BATCH_CSV
         write_batch_csv(batch_csv, outcomes)
         journal_path.unlink()
+        (out_root / STARTED_NAME).unlink(missing_ok=True)
     return BatchReport(tuple(outcomes), batch_csv, resumed)
