@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -61,3 +62,23 @@ def assert_not_beaten(solution, stage, best_mps):
     v, gap = solution.speed_mps[stage], solution.optimality_gap_mps[stage]
     assert v + gap >= best_mps - 1e-12, f"stage {stage}: a feasible point beats the bound"
     assert v >= best_mps - 1e-6, f"stage {stage}: a feasible point beats it by > 1e-6 m/s"
+
+
+def assert_proved_global(problem, solution, points_per_axis=(48, 48, 24), *,
+                         above_grid_mps=math.inf):
+    """Every stage proved (gap ≤ 1e-6 m/s), meeting (3.11), in its box, and not beaten.
+
+    Each stage's speed is checked against :func:`exhaustive_best` of its program
+    with ``points_per_axis`` (:func:`assert_not_beaten`); ``above_grid_mps`` bounds
+    how far above the grid's best it may lie (a finer grid should come close).
+    """
+    assert np.all(solution.optimality_gap_mps <= 1e-6)
+    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
+    for j, program in enumerate(stage_programs(problem, solution), start=1):
+        theta = solution.posture_rad[j]
+        assert np.all(theta >= program.lower_rad) and np.all(theta <= program.upper_rad), \
+            f"stage {j}: outside its box"
+        best = exhaustive_best(program, points_per_axis)
+        assert_not_beaten(solution, j, best)
+        assert solution.speed_mps[j] - best < above_grid_mps, \
+            f"stage {j}: far above every grid point"

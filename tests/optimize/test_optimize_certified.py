@@ -7,7 +7,7 @@ import logging
 
 import numpy as np
 import pytest
-from optimize_cases import assert_not_beaten, exhaustive_best, perturbed, stage_programs
+from optimize_cases import assert_proved_global, exhaustive_best, perturbed, stage_programs
 
 from skijump.core.records import ForceCoefficients
 from skijump.optimize import solve
@@ -135,15 +135,7 @@ def test_taylor_with_the_remainder_bound_is_an_upper_bound(paper_problem,
 
 def test_certified_proves_every_stage_of_an_ill_conditioned_force(ill_conditioned_problem):
     problem = ill_conditioned_problem
-    solution = solve(problem)
-    assert np.all(solution.optimality_gap_mps <= 1e-6)
-    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
-    for j, program in enumerate(stage_programs(problem, solution), start=1):
-        theta = solution.posture_rad[j]
-        assert np.all(theta >= program.lower_rad) and np.all(theta <= program.upper_rad)
-        best = exhaustive_best(program, (64, 64, 32))
-        assert_not_beaten(solution, j, best)
-        assert solution.speed_mps[j] - best < 0.05, f"stage {j}: far above every grid point"
+    assert_proved_global(problem, solve(problem), (64, 64, 32), above_grid_mps=0.05)
 
 
 def test_certified_proves_a_fitted_sample_session():
@@ -153,11 +145,7 @@ def test_certified_proves_a_fitted_sample_session():
     from skijump.ingest import read_session
 
     problem = fit_session(read_session(REPO / "sample_data" / "li-baoquan-k45")).problem
-    solution = solve(problem)
-    assert np.all(solution.optimality_gap_mps <= 1e-6)
-    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
-    for j, program in enumerate(stage_programs(problem, solution), start=1):
-        assert_not_beaten(solution, j, exhaustive_best(program, (32, 32, 16)))
+    assert_proved_global(problem, solve(problem), (32, 32, 16))
 
 
 def test_a_search_out_of_budget_reports_its_gap_and_warns(ill_conditioned_problem, caplog):

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from optimize_cases import assert_not_beaten, exhaustive_best, perturbed, stage_programs
+from optimize_cases import assert_proved_global, perturbed, stage_programs
 
 from skijump.core.settings import MomentumModel, SolverMethod, StageBox
 from skijump.errors import OptimizeError
@@ -20,27 +20,14 @@ from skijump.optimize.solve import MOMENTUM_MODELS
 @pytest.mark.parametrize("seed", [None, 1, 2, 3, 4, 5, 6])
 def test_certified_is_the_global_optimum_of_every_stage(paper_problem, seed):
     problem = paper_problem if seed is None else perturbed(paper_problem, seed)
-    solution = solve(problem)
-    assert np.all(solution.optimality_gap_mps <= 1e-6)
-    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
-    for j, program in enumerate(stage_programs(problem, solution), start=1):
-        theta = solution.posture_rad[j]
-        assert np.all(theta >= program.lower_rad) and np.all(theta <= program.upper_rad)
-        best = exhaustive_best(program)
-        achieved = solution.speed_mps[j]
-        assert_not_beaten(solution, j, best)
-        assert achieved - best < 2e-3, f"stage {j}: far above every grid point"
+    assert_proved_global(problem, solve(problem), above_grid_mps=2e-3)
 
 
 def test_certified_is_global_with_the_exact_momentum(paper_problem):
     problem = dataclasses.replace(perturbed(paper_problem, 11),
                                   angular_momentum=MomentumModel.EXACT,
                                   segments=paper_problem.segments)
-    solution = solve(problem)
-    assert np.all(solution.optimality_gap_mps <= 1e-6)
-    assert np.all(np.abs(solution.momentum_residual) <= 1e-9)
-    for j, program in enumerate(stage_programs(problem, solution), start=1):
-        assert_not_beaten(solution, j, exhaustive_best(program, (32, 32, 16)))
+    assert_proved_global(problem, solve(problem), (32, 32, 16))
 
 
 def test_certified_of_a_box_that_is_one_point(paper_problem):
