@@ -235,30 +235,33 @@ def _read_journal(path: Path) -> dict[Path, SessionOutcome]:
     return recorded
 
 
-def _still_valid(outcome: SessionOutcome, task: SessionTask) -> bool:
-    """Whether an outcome from the journal still describes the session as it is now."""
-    digest = _safe_hash(task.session_dir)
-    if not digest or outcome.input_hash != digest or outcome.session_id != task.session_id:
-        return False
-    if outcome.status is Status.FAILED:
-        return True
-    return current_summary(task.out_root / outcome.session_id, digest) is not None
+def _carried_over(task: SessionTask, journalled: SessionOutcome | None,
+                  started_ns: int | None) -> SessionOutcome | None:
+    """What an interrupted batch already did for ``task`` that still holds, if anything.
 
-
-def _published_since(task: SessionTask, started_ns: int) -> SessionOutcome | None:
-    """The outcome of a session the interrupted batch finished but did not journal.
-
-    Its results are current and were written after the batch started; how long
-    it took was lost with the kill.
+    Its journalled outcome, when the session's id and inputs are unchanged (and,
+    for ``ok``, its results still complete). Otherwise, for a session the batch
+    finished but was killed before journalling, an ``ok`` from its current
+    results if they were written after the batch started (``started_ns``); how
+    long it took was lost with the kill. The inputs are hashed once.
     """
-    results_dir = task.out_root / task.session_id
-    digest = _safe_hash(task.session_dir)
-    summary = current_summary(results_dir, digest) if digest else None
-    try:
-        written_ns = (results_dir / "summary.json").stat().st_mtime_ns
-    except OSError:
+    if journalled is None and started_ns is None:
         return None
-    if summary is None or written_ns < started_ns:
+    digest = _safe_hash(task.session_dir)
+    if not digest:
+        return None
+    results_dir = task.out_root / task.session_id
+    if (journalled is not None and journalled.input_hash == digest
+            and journalled.session_id == task.session_id
+            and (journalled.status is Status.FAILED
+                 or current_summary(results_dir, digest) is not None)):
+        return journalled
+    if started_ns is None or (summary := current_summary(results_dir, digest)) is None:
+        return None
+    try:
+        if (results_dir / "summary.json").stat().st_mtime_ns < started_ns:
+            return None  # an earlier batch's result: this one would have skipped it
+    except OSError:
         return None
     return SessionOutcome.from_summary(summary, session_dir=task.session_dir, status=Status.OK,
                                        seconds=math.nan, results_dir=results_dir)
@@ -502,10 +505,7 @@ def run_batch(
                 outcomes.append(SessionOutcome(t.session_id, t.session_dir, Status.FAILED,
                                                error=duplicates[t.session_dir],
                                                input_hash=_safe_hash(t.session_dir)))
-            elif t.session_dir in recorded and _still_valid(recorded[t.session_dir], t):
-                outcomes.append(recorded[t.session_dir])
-                resumed += 1
-            elif started_ns is not None and (done := _published_since(t, started_ns)):
+            elif (done := _carried_over(t, recorded.get(t.session_dir), started_ns)) is not None:
                 outcomes.append(done)
                 resumed += 1
             else:
