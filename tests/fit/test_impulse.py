@@ -5,12 +5,12 @@ import dataclasses
 import numpy as np
 import pytest
 from fit_synthetic import make_session, true_com_velocity, with_film, with_force
+from scipy.integrate import cumulative_trapezoid
 
 from skijump.fit import fit_session
 from skijump.fit.filtering import butter_lowpass
 from skijump.fit.impulse import (
     air_drag_n,
-    cumulative_integral,
     external_acceleration,
     fit_integration_constants,
 )
@@ -31,19 +31,14 @@ def test_acceleration_is_the_right_hand_side_of_3_3_and_3_4():
     assert a == pytest.approx(9.8 * np.array([np.sin(np.radians(10)), -np.cos(np.radians(10))]))
 
 
-def test_cumulative_integral_of_a_line_is_exact():
-    t = np.linspace(0.0, 2.0, 11)
-    np.testing.assert_allclose(cumulative_integral(t, 3.0 * t), 1.5 * t**2, atol=1e-12)
-
-
 def _kinked_jump(fps=200.0, noise_m=0.0, seed=0):
     """On the plate ÿ = +6 m/s² for 0.2 s, then ballistic (−9.8): a kink at the edge."""
     t = np.arange(0.0, 0.3 + 1e-9, 1.0 / fps)
     grid = np.linspace(0.0, 0.3, 3001)
     a = np.stack([np.full_like(grid, -1.2), np.where(grid <= 0.2, 6.0, -9.8)], axis=-1)
     v0 = np.array([18.5, 0.1])
-    v = v0 + cumulative_integral(grid, a)
-    c = np.array([-3.0, 1.0]) + cumulative_integral(grid, v)
+    v = v0 + cumulative_trapezoid(a, grid, axis=0, initial=0.0)
+    c = np.array([-3.0, 1.0]) + cumulative_trapezoid(v, grid, axis=0, initial=0.0)
     com = np.stack([np.interp(t, grid, c[:, k]) for k in range(2)], axis=-1)
     com += np.random.default_rng(seed).normal(0.0, noise_m, com.shape)
     truth = np.stack([np.interp(t, grid, v[:, k]) for k in range(2)], axis=-1)

@@ -32,13 +32,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import cumulative_trapezoid
 
 __all__ = [
     "FLIGHT_WINDOW_S",
     "ForceIntegratedVelocity",
     "air_drag_n",
     "external_acceleration",
-    "cumulative_integral",
     "fit_integration_constants",
 ]
 
@@ -77,14 +77,6 @@ def external_acceleration(normal_n: ArrayLike, drag_n: ArrayLike, lift_drag_rati
     a1 = gravity_mps2 * np.sin(table_inclination_rad) - (d + friction_coefficient * f) / mass_kg
     a2 = (f + k * d) / mass_kg - gravity_mps2 * np.cos(table_inclination_rad)
     return np.stack(np.broadcast_arrays(a1, a2), axis=-1)
-
-
-def cumulative_integral(time_s: ArrayLike, values: ArrayLike) -> NDArray[np.float64]:
-    """∫ from the first instant to each instant, trapezoidal rule, time on axis 0."""
-    t = np.asarray(time_s, dtype=np.float64)
-    y = np.asarray(values, dtype=np.float64)
-    steps = 0.5 * (y[1:] + y[:-1]) * np.diff(t).reshape((-1,) + (1,) * (y.ndim - 1))
-    return np.concatenate([np.zeros((1, *y.shape[1:])), np.cumsum(steps, axis=0)])
 
 
 @dataclass(frozen=True)
@@ -142,8 +134,8 @@ def fit_integration_constants(film_time_s: ArrayLike, com_m: ArrayLike, grid_tim
     t = np.asarray(film_time_s, dtype=np.float64)
     c = np.asarray(com_m, dtype=np.float64)
     grid = np.asarray(grid_time_s, dtype=np.float64)
-    speed_change = cumulative_integral(grid, acceleration_mps2)
-    displacement = cumulative_integral(grid, speed_change)
+    speed_change = cumulative_trapezoid(acceleration_mps2, grid, axis=0, initial=0.0)
+    displacement = cumulative_trapezoid(speed_change, grid, axis=0, initial=0.0)
     frames = np.flatnonzero((t >= grid[0] - 1e-12) & (t <= grid[-1] + 1e-12))
     if frames.size < 3:
         raise ValueError(f"expected at least 3 film frames in the window, found {frames.size}")
