@@ -91,10 +91,14 @@ def rigid_chain(points_m: ArrayLike, /, lengths_m: ArrayLike) -> NDArray[np.floa
     # Joint j = a + Σ_{m<j} L_m u(φ_m): the Jacobian of joint j's position by φ_m
     # (m < j) is L_m u'(φ_m), by a the identity.
     reaches = np.tril(np.ones((5, 4)), k=-1)  # reaches[j, m]: body m lies before joint j
+
+    def chain_joints(a: NDArray[np.float64], directions: NDArray[np.float64]
+                     ) -> NDArray[np.float64]:  # (n, 5, 2)
+        steps = length[:, np.newaxis] * unit_vector(directions)  # (n, 4, 2)
+        return a[:, np.newaxis, :] + np.einsum("jm,nmk->njk", reaches, steps)
+
     for _ in range(CHAIN_ITERATIONS):
-        steps = length[:, np.newaxis] * unit_vector(phi)  # (n, 4, 2)
-        joints = ankle[:, np.newaxis, :] + np.einsum("jm,nmk->njk", reaches, steps)
-        residual = (joints - observed).reshape(-1, 10)
+        residual = (chain_joints(ankle, phi) - observed).reshape(-1, 10)
         # ∂(L u(φ))/∂φ = L u(φ + 90°), as (n, 2, 4)
         turn = (length[:, np.newaxis] * unit_vector(phi + 0.5 * np.pi)).transpose(0, 2, 1)
         jac = np.zeros((p.shape[0], 5, 2, 6))
@@ -107,8 +111,7 @@ def rigid_chain(points_m: ArrayLike, /, lengths_m: ArrayLike) -> NDArray[np.floa
                                 )[..., 0]
         ankle += delta[:, :2]
         phi += delta[:, 2:]
-    steps = length[:, np.newaxis] * unit_vector(phi)
-    joints = ankle[:, np.newaxis, :] + np.einsum("jm,nmk->njk", reaches, steps)
+    joints = chain_joints(ankle, phi)
     for j, name in enumerate(CHAIN):
         p[:, _INDEX[name], :] = joints[:, j, :]
     return p

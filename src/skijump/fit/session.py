@@ -313,8 +313,8 @@ def _com_velocity(session: Session, events: TakeoffEvents, posture: NDArray[np.f
     # trajectory should leave no more (else sync, masses or the plate are off).
     removed = raw_com[fitted.frames] - filtered_com[fitted.frames]
     noise_m = np.sqrt(np.mean(removed * removed, axis=0))
+    residual_mm = ", ".join(f"{1000 * r:.1f}" for r in fitted.residual_rms_m)
     if np.any(fitted.residual_rms_m > UNEXPLAINED_FACTOR * noise_m + UNEXPLAINED_FLOOR_M):
-        residual_mm = ", ".join(f"{1000 * r:.1f}" for r in fitted.residual_rms_m)
         noise_mm = ", ".join(f"{1000 * r:.1f}" for r in noise_m)
         reason = (f"the plate's forces do not explain the filmed centre of mass: residual RMS "
                   f"{residual_mm} mm against the low-pass's {noise_mm} mm (check the sync, the "
@@ -326,7 +326,6 @@ def _com_velocity(session: Session, events: TakeoffEvents, posture: NDArray[np.f
     # Within half a frame of take-off start the in-run's velocity hardly changes.
     at_start = fitted.start_velocity_mps if grid_start - events.start_s <= 0.5 / film.fps \
         else None
-    residual_mm = ", ".join(f"{1000 * r:.1f}" for r in fitted.residual_rms_m)
     source = (f"{grid_start:.4f} to {grid_end:.4f} s (take-off start, or the plate's loading "
               f"if later, to {grid_end - events.end_s:.3f} s after the edge): the plate's force "
               f"with (3.3)/(3.4)'s friction, drag and lift, integrated and fitted to "
