@@ -179,7 +179,7 @@ def bench_brute(session_dir: Path, draws: int, *, film_only: bool,
             session, fitted, solution, flights=flights, draws=draws, spreads=spreads,
             brute=brute, solve=optimize.solve if brute else None,
             distance=functools.partial(flown_gain_m, session),
-            hold_cutoff=True if hold_cutoff else None)
+            hold_cutoff=hold_cutoff)
         wall, cpu = time.perf_counter() - started, time.process_time() - cpu
         print(f"{'brute force' if brute else 'fast path'}: {found[brute].evaluations} draws "
               f"({found[brute].failed} failed), {wall:.1f} s wall, {cpu:.1f} s CPU, load "

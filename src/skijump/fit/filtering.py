@@ -14,13 +14,14 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline, make_smoothing_spline
-from scipy.signal import butter, sosfiltfilt
+from scipy.signal import butter, sosfilt_zi, sosfiltfilt
 
 __all__ = [
     "Gap",
     "find_gaps",
     "bridge_gaps",
     "butter_lowpass",
+    "butter_lowpass_bank",
     "min_filter_length",
     "residual_analysis",
     "ResidualAnalysis",
@@ -182,6 +183,115 @@ def _butter_sos(order: int, cutoff_hz: float, fs_hz: float) -> NDArray[np.float6
     return sos
 
 
+@lru_cache(maxsize=64)
+def _butter_bank(order: int, cutoffs_hz: tuple[float, ...], fs_hz: float
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Every cut-off's sections (T, S, 6) and their steady-state initial conditions (T, S, 2)
+    (``scipy.signal.sosfilt_zi``), read-only (kept like :func:`_butter_sos`)."""
+    sos = np.stack([_butter_sos(order, fc, fs_hz) for fc in cutoffs_hz])
+    zi = np.stack([sosfilt_zi(section) for section in sos])
+    sos.setflags(write=False)
+    zi.setflags(write=False)
+    return sos, zi
+
+
+def _sections_pass(sos: NDArray[np.float64], zi: NDArray[np.float64],
+                   x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One forward pass of every bank's cascade over ``x`` (T, m, c), as ``sosfilt`` with
+    ``zi`` times the first sample: direct form II transposed, the state (T, c) per section."""
+    first = x[:, 0, :]
+    y = x
+    for k in range(sos.shape[1]):
+        b0, b1, b2, _, a1, a2 = (sos[:, k, j, None] for j in range(6))
+        z0 = zi[:, k, 0, None] * first
+        z1 = zi[:, k, 1, None] * first
+        out = np.empty_like(y)
+        for t in range(y.shape[1]):
+            xt = y[:, t, :]
+            yt = b0 * xt + z0
+            z0 = b1 * xt - a1 * yt + z1
+            z1 = b2 * xt - a2 * yt
+            out[:, t, :] = yt
+        y = out
+    return y
+
+
+def butter_lowpass_bank(data: ArrayLike, /, fs_hz: float, *, cutoffs_hz: ArrayLike,
+                        order: int = 2) -> NDArray[np.float64]:
+    """:func:`butter_lowpass` at every cut-off at once, shape ``(T, n, ...)``.
+
+    The same zero-lag filter as scipy's ``sosfiltfilt`` (its odd extension of
+    3 × (2 S + 1) samples at each end, its steady-state initial conditions, direct
+    form II transposed sections, forward then backward; Gustafsson's method is not
+    used there either), with the T filters' states side by side in one array:
+    the same numbers to rounding (bit for bit with scipy 1.17), one Python loop
+    over the samples instead of T calls. :func:`residual_analysis` filters the
+    same film at some 180 cut-offs, and the uncertainty's refits do it for every
+    draw (docs/uncertainty.md).
+
+    Parameters
+    ----------
+    data
+        Samples, shape ``(n, ...)``, time on axis 0, no NaN.
+    fs_hz
+        Sampling rate [Hz].
+    cutoffs_hz
+        Cut-offs [Hz] (T,), each ``0 < fc < fs_hz / 2``.
+    order
+        Order of each pass.
+    """
+    x = np.asarray(data, dtype=np.float64)
+    flat = x.reshape(x.shape[0], -1)
+    sos, zi = _butter_bank(order, tuple(float(f) for f in np.atleast_1d(cutoffs_hz)),
+                           float(fs_hz))
+    taps = 2 * sos.shape[1] + 1 - min(int((sos[0, :, 2] == 0).sum()),
+                                      int((sos[0, :, 5] == 0).sum()))
+    edge = 3 * taps
+    if flat.shape[0] <= edge:
+        raise ValueError(f"The length of the input vector x must be greater than padlen, "
+                         f"which is {edge}.")
+    # The odd extension, as scipy.signal's odd_ext.
+    before = 2.0 * flat[:1] - flat[edge:0:-1]
+    after = 2.0 * flat[-1:] - flat[-2:-edge - 2:-1]
+    extended = np.concatenate([before, flat, after])
+    bank = np.repeat(extended[None], sos.shape[0], axis=0)
+    forward = _sections_pass(sos, zi, bank)
+    backward = _sections_pass(sos, zi, np.ascontiguousarray(forward[:, ::-1]))[:, ::-1]
+    return backward[:, edge:-edge].reshape((sos.shape[0],) + x.shape)
+
+
+#: Most numbers (T n²) the kept filter operators of one residual analysis may hold (16 MB).
+_OPERATOR_LIMIT = 2**21
+
+
+@lru_cache(maxsize=4)
+def _lowpass_operators(order: int, cutoffs_hz: tuple[float, ...], fs_hz: float, n: int
+                       ) -> NDArray[np.float64]:
+    """Each cut-off's zero-lag filter of ``n`` samples as a matrix (T, n, n), read-only.
+
+    The filter is linear in the data (the odd extension and the initial conditions
+    included), so column j of the matrix is the filtered unit sample j
+    (:func:`butter_lowpass_bank` of the identity): filtering a film of ``n`` frames at
+    T cut-offs is then one matrix product, for every refit of a film of that length.
+    """
+    operators = np.ascontiguousarray(butter_lowpass_bank(np.eye(n), fs_hz,
+                                                         cutoffs_hz=np.array(cutoffs_hz),
+                                                         order=order))
+    operators.setflags(write=False)
+    return operators
+
+
+def _lowpass_trials(flat: NDArray[np.float64], fs_hz: float, trial: NDArray[np.float64],
+                    order: int) -> NDArray[np.float64]:
+    """``flat`` (n, c) filtered at every trial cut-off (T, n, c): by the kept operators where
+    they fit in :data:`_OPERATOR_LIMIT`, else by :func:`butter_lowpass_bank`."""
+    n = flat.shape[0]
+    if trial.size * n * n > _OPERATOR_LIMIT:
+        return butter_lowpass_bank(flat, fs_hz, cutoffs_hz=trial, order=order)
+    operators = _lowpass_operators(order, tuple(float(f) for f in trial), float(fs_hz), n)
+    return np.matmul(operators, flat)
+
+
 @dataclass(frozen=True)
 class ResidualAnalysis:
     """Winter's residual analysis: the residual curve and the cut-off chosen from it.
@@ -245,10 +355,8 @@ def residual_analysis(
     nyquist = 0.5 * fs_hz
     trial = (np.arange(1.0, 0.9 * nyquist, 0.5) if cutoffs_hz is None
              else np.asarray(cutoffs_hz, dtype=np.float64))
-    residual = np.array([
-        np.sqrt(np.mean((flat - butter_lowpass(flat, fs_hz, cutoff_hz=fc, order=order)) ** 2))
-        for fc in trial
-    ])
+    filtered = _lowpass_trials(flat, fs_hz, trial, order)
+    residual = np.sqrt(np.mean((flat[None] - filtered) ** 2, axis=(1, 2)))
     low, high = (0.4 * nyquist, 0.9 * nyquist) if noise_band_hz is None else noise_band_hz
     band = (trial >= low) & (trial <= high)
     if band.sum() < 2:

@@ -9,12 +9,16 @@ plain draws instead: its A and B rows and N D further independent ones. What eac
 draw re-runs:
 
 - a draw that changes the film or the sync (digitising, calibration scale, the
-  control points, sync) is refitted (``fit_session`` on the perturbed session),
-  with the low-pass's cut-off held at the nominal fit's and the film's gaps bridged
-  once, at nominal (the *fast path*; ``brute=True`` refits every draw from the raw
-  perturbed film with the cut-off chosen again). Draws of the Saltelli design that
-  share the fit factors share one refit; the events' timing moves where the fit is
-  read, without a refit;
+  control points, sync) is refitted (``fit_session`` on the perturbed session). Its
+  film is drawn about the fit's model of the film (:func:`~skijump.uncertainty.
+  sources.model_film`: the low-passed landmarks on the fit's centre-of-mass path),
+  not about the film itself: a parametric bootstrap, so that a draw carries the
+  film's noise once (docs/uncertainty.md, "What a draw of the film is made from").
+  The fast path holds the low-pass's cut-off at the nominal fit's and fills the
+  film's gaps from the model; ``brute=True`` leaves the gaps for the refit to bridge
+  and chooses the cut-off again. Draws of the Saltelli design that share the fit
+  factors share one refit; the events' timing moves where the fit is read, without
+  a refit;
 - every draw's staged programs are solved on its perturbed problem, all draws
   together (:func:`skijump.optimize.batch.solve_many`, every stage still proved), or
   one after another with a given ``solve`` (the distance objective);
@@ -59,6 +63,7 @@ from skijump.uncertainty.sources import (
     SOURCES,
     Source,
     metres_per_px,
+    model_film,
     perturb_calibration,
     perturb_points,
     resolve_spreads,
@@ -252,7 +257,9 @@ class _Nominal:
     fitted: FitResult
     headline: tuple[float, float, float, float]
     flights: SessionFlights | None
-    gap_free_points_m: NDArray[np.float64]
+    #: The fit's model of the film (:func:`model_film`) where the film has the landmark at
+    #: all, gaps filled; NaN for a landmark never filmed (the arms of a film without them).
+    film_model_m: NDArray[np.float64]
 
     def quantities(self, headline: tuple[float, float, float, float]) -> NDArray[np.float64]:
         filmed, filmed_angle, final, angle = headline
@@ -277,7 +284,9 @@ def _refit(nominal: _Nominal, spreads: Mapping[Source, float], factors: Mapping[
     scale = spreads[Source.CALIBRATION] * float(rng[Source.CALIBRATION].standard_normal())
     offset = fitted.film_offset_s + \
         spreads[Source.SYNC] * float(rng[Source.SYNC].standard_normal())
-    base = session.film.position_m if brute else nominal.gap_free_points_m
+    # The brute force's film has the film's gaps, for its refit to bridge again.
+    base = np.where(np.isnan(session.film.position_m), np.nan, nominal.film_model_m) \
+        if brute else nominal.film_model_m
     points = perturb_points(base, noise_m=noise_m, scale=scale, rng=rng[Source.DIGITISING])
     points = perturb_calibration(session, points, noise_px=spreads[Source.CALIBRATION_POINTS],
                                  rng=rng[Source.CALIBRATION_POINTS])
@@ -540,7 +549,7 @@ def run_uncertainty(session: Session, fitted: FitResult, solution: StagedSolutio
                     brute: bool = False, consistent: ConsistentSolution | None = None,
                     consistent_draws: int | None = None,
                     distance: Distance | None = None,
-                    hold_cutoff: bool | None = None) -> UncertaintyResult | None:
+                    hold_cutoff: bool = False) -> UncertaintyResult | None:
     """Intervals and Sobol' indices of the headline over the input uncertainties.
 
     Parameters
@@ -559,16 +568,17 @@ def run_uncertainty(session: Session, fitted: FitResult, solution: StagedSolutio
     brute
         The reference the fast path is checked against (bench/uncertainty_bench.py):
         only the intervals' plain draws are made (the indices are left at 0), each
-        refitted from the raw perturbed film (gaps bridged and the cut-off chosen
-        again); pass ``solve`` to solve each on its own and ``distance`` to fly it.
+        refitted from its drawn film with the film's gaps left in it (gaps bridged and
+        the cut-off chosen again by the refit); pass ``solve`` to solve each on its own
+        and ``distance`` to fly it.
     distance
         A draw's distance gain [m] from its fit and the optimum's edge velocity, flown
         (the pipeline passes :func:`skijump.pipeline.flights.flown_gain_m`); None: the
         nominal's moved by the flight's sensitivities (a linearisation).
     hold_cutoff
-        Refit with the low-pass's cut-off at the nominal fit's (True) or chosen again by
-        residual analysis (False); None: held on the fast path, chosen again by the
-        brute force.
+        Refit with the low-pass's cut-off at the nominal fit's (True) instead of chosen
+        again by residual analysis on each drawn film, as the nominal fit chose it
+        (False, the default; a session's own ``filter.cutoff_hz`` is kept either way).
     consistent, consistent_draws
         The nominal consistent optimum (None: not drawn) and how many of the draws to
         solve through it too (``[uncertainty] consistent_draws`` by default; at most the
@@ -580,8 +590,6 @@ def run_uncertainty(session: Session, fitted: FitResult, solution: StagedSolutio
     UncertaintyResult or None
         None when ``draws`` is 0 (the uncertainty is off).
     """
-    from skijump.fit.session import filled_landmarks
-
     settings = session.uncertainty
     draws = settings.draws if draws is None else draws
     seed = settings.seed if seed is None else seed
@@ -589,11 +597,9 @@ def run_uncertainty(session: Session, fitted: FitResult, solution: StagedSolutio
         return None
     resolved = resolve_spreads(session, spreads)
     active = [s for s in Source if resolved[s] > 0]
-    gap_free = np.array(session.film.position_m)
-    filled = filled_landmarks(session)
-    missing = np.isnan(gap_free)
-    gap_free[missing] = filled[missing]
-    nominal = _Nominal(session, fitted, _headline(fitted, solution), flights, gap_free)
+    never_filmed = np.all(np.isnan(session.film.position_m), axis=0)
+    film_model = np.where(never_filmed, np.nan, model_film(fitted, fps=session.film.fps))
+    nominal = _Nominal(session, fitted, _headline(fitted, solution), flights, film_model)
     nominal_values = nominal.quantities(nominal.headline)
 
     fit_active = [s for s in active if s in FIT_SOURCES]
@@ -619,7 +625,7 @@ def run_uncertainty(session: Session, fitted: FitResult, solution: StagedSolutio
             else:
                 refitted = refits[key] = _refit(
                     nominal, resolved, factors, seed, brute=brute,
-                    hold_cutoff=not brute if hold_cutoff is None else hold_cutoff)
+                    hold_cutoff=hold_cutoff)
             if refitted is None:
                 raise SessionError("its refit failed")
             refitted = _shift_events(refitted, session, resolved[Source.EVENTS],

@@ -19,13 +19,13 @@ from enum import StrEnum
 import numpy as np
 from numpy.typing import NDArray
 
-from skijump.core.records import Session
+from skijump.core.records import FitResult, Session
 from skijump.core.settings import UNCERTAINTY_SOURCES
 
 __all__ = ["Source", "SourceInfo", "SOURCES", "FIT_SOURCES", "resolve_spreads",
            "source_generator", "metres_per_px",
            "calibration_scale_sd", "control_noise_px", "control_residual_dof",
-           "event_timing_sd", "perturb_points", "perturb_calibration"]
+           "event_timing_sd", "model_film", "perturb_points", "perturb_calibration"]
 
 
 class Source(StrEnum):
@@ -206,6 +206,43 @@ def source_generator(seed: int, source: Source, u: float) -> np.random.Generator
     """The generator a source draws its perturbation from, for factor value ``u`` in [0, 1)."""
     return np.random.default_rng([seed, UNCERTAINTY_SOURCES.index(source.value),
                                   int(u * 2.0**53)])
+
+
+def model_film(fitted: FitResult, /, *, fps: float) -> NDArray[np.float64]:
+    """The fit's model of the filmed landmarks [m] (n, 9, 2): what a film's draw is made from.
+
+    The low-passed landmarks (``Kinematics.position_m``: the rigid chain fitted
+    frame by frame, then low-passed), each frame moved as a whole so that their
+    centre of mass follows the fit's own path: the integral (trapezoidal, over the
+    film's instants) of the fit's velocity ``Kinematics.com_velocity_mps`` where
+    it differs from the low-passed centre of mass differentiated (over the take-off
+    and the first flight, where the plate's impulse gives it), the constant of
+    integration making the move's mean over those frames zero (``fps``: the film's
+    rate [1/s], the step the fit differentiated with). A translation moves
+    neither a posture nor a length, and moves the centre of mass by itself.
+
+    Why: the parametric bootstrap draws new data from the fitted model plus noise of
+    the estimated size (Efron & Tibshirani 1993, ch. 6.5), so that a draw has the
+    noise the film has, not the film's noise and the draw's on top (docs/
+    uncertainty.md, "What a draw of the film is made from"). The low-pass alone is
+    not that model for the centre of mass: it rounds the step of the acceleration at
+    the edge, and a film drawn about it reads a filmed speed 0.02 m/s off the
+    nominal on li-baoquan-k45; the fit takes the centre of mass's path there from
+    the plate, so the model does too.
+    """
+    from scipy.integrate import cumulative_trapezoid
+
+    from skijump.fit.kinematics import com_velocity
+
+    kinematics = fitted.kinematics
+    change = kinematics.com_velocity_mps - com_velocity(kinematics.com_m, fps)
+    changed = np.any(change != 0.0, axis=1) & np.all(np.isfinite(change), axis=1)
+    if not changed.any():
+        return np.array(kinematics.position_m)
+    shift = cumulative_trapezoid(np.where(changed[:, None], change, 0.0), kinematics.time_s,
+                                 axis=0, initial=0.0)
+    shift -= shift[changed].mean(axis=0)
+    return np.asarray(kinematics.position_m + shift[:, None, :], dtype=np.float64)
 
 
 def perturb_points(points_m: NDArray[np.float64], *, noise_m: float, scale: float,
