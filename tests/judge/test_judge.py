@@ -86,6 +86,15 @@ def test_an_optimum_outside_the_joint_ranges(k45):
     assert "optimal neck angle 331.4 deg at stage 4" in verdict.warnings[0].message
 
 
+@pytest.mark.parametrize(("below_deg", "codes"), [(5e-7, []), (0.01, ["optimal-joint-range"])])
+def test_an_optimum_on_a_range_s_end_to_round_off_is_on_it(k45, below_deg, codes):
+    session, fitted, solution = k45
+    posture = np.array(solution.posture_rad)
+    posture[4, 3] = np.radians(th.JOINT_RANGES_DEG["neck"].low_deg - below_deg)
+    verdict = judge_result(session, fitted, dataclasses.replace(solution, posture_rad=posture))
+    assert _codes(verdict) == codes
+
+
 def test_a_short_upper_arm(k45):
     session, fitted, _ = k45
     length = np.array(fitted.segments.length_m)

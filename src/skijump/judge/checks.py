@@ -135,7 +135,9 @@ def _outside_ranges(code: WarningCode, who: str, posture_rad: NDArray[np.float64
     for i, key in enumerate(POSTURE_KEYS):
         limit = th.JOINT_RANGES_DEG[key]
         column = degrees[:, i]
-        bad = np.isfinite(column) & ((column < limit.low_deg) | (column > limit.high_deg))
+        slack = th.JOINT_RANGE_ROUND_OFF_DEG
+        bad = np.isfinite(column) & ((column < limit.low_deg - slack)
+                                     | (column > limit.high_deg + slack))
         if not bad.any():
             continue
         worst = int(np.argmax(np.where(bad, np.abs(column - 0.5 * (limit.low_deg

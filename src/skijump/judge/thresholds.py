@@ -12,6 +12,7 @@ from dataclasses import dataclass
 __all__ = [
     "JointRange",
     "JOINT_RANGES_DEG",
+    "JOINT_RANGE_ROUND_OFF_DEG",
     "TAKEOFF_DURATION_S",
     "SEGMENT_LENGTH_TOLERANCE",
     "MAX_BODY_WEIGHTS",
@@ -54,6 +55,12 @@ JOINT_RANGES_DEG: dict[str, JointRange] = {
                                     "extension 60 (AAOS cervical) + 20 of upper thoracic, "
                                     "flexion 50 (AAOS), +20 for digitising"),
 }
+
+#: A joint angle within this of a range's end [deg] is on it, not outside: a solver that
+#: stops on a bound meets it to its own tolerance (IPOPT relaxes bounds by 1e-8 of their
+#: size; the consistent optimum of kang-jian-k90 for distance ends 5e-7 deg below the neck's
+#: 80 deg, which its program shares with this range).
+JOINT_RANGE_ROUND_OFF_DEG = 1e-4
 
 #: Take-off (skis on the table, start of the extension to the edge) [s]: outside this band
 #: the events are not a take-off. Measured take-offs last a few tenths of a second
