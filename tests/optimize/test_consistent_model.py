@@ -167,3 +167,34 @@ def test_the_node_function_s_joint_torques_are_the_chain_s_inverse_dynamics(seed
             arm, net = rho[b] - at, SEGMENTS.mass_kg[b] * (acc[b] + ankle_acc - gravity)
             tau += INERTIA[b - 1] * spin_rate[b - 1] + arm[0] * net[1] - arm[1] * net[0]
         assert out[consistent._TORQUES][j] == pytest.approx(tau, rel=1e-5, abs=1e-4), j
+
+
+def test_the_program_s_jacobian_built_node_by_node_is_casadi_s_own():
+    import casadi
+
+    n = 4
+    program = consistent._program(n, consistent.OBJECTIVES[Objective.SPEED])
+    rng = np.random.default_rng(5)
+    nodes = np.tile(np.concatenate([np.radians([60.0, 120.0, 100.0, 150.0]), np.zeros(8),
+                                    [20.0]]), (n + 1, 1))
+    nodes[:, :12] += rng.normal(0.0, 0.3, (n + 1, 12))
+    x = np.concatenate([nodes.ravel(), rng.normal(0.0, 100.0, 4 * n)])
+    model = consistent._parameter_values(_Fit(), 30.0, SURFACE_Y)  # type: ignore[arg-type]
+    params = consistent._program_values(
+        n, model=model, k=rng.uniform(0.0, 1.0, n + 1), h=0.05,
+        heel=np.full(n + 1, -0.1), toe=np.full(n + 1, 0.2),
+        theta_film=rng.normal(2.0, 0.3, 4 * (n + 1)),
+        force_target=rng.normal(900.0, 50.0, n + 1), tracked=[0, 1, 1, 1, 0],
+        w_fit=1.0, w_value=0.0, torque_max=[300.0, 350.0, 400.0])
+    # The constraints are the Lagrangian's gradient in its multipliers.
+    n_g = consistent._PATH_ROWS * (n + 1) + 13 * n
+    w, lam = casadi.SX.sym("w", x.size), casadi.SX.sym("lam", n_g)
+    g = casadi.gradient(program.lagrangian.expand()(w, params, 0.0, lam), lam)
+    own = casadi.Function("own", [w, lam], [g, casadi.jacobian(g, w)])
+    g_own, jac_own = (np.asarray(casadi.DM(v).full()) for v in own(x, np.zeros(n_g)))
+    g_built, jac_built = (np.asarray(casadi.DM(v).full())
+                          for v in program.solver.get_function("nlp_jac_g")(x, params))
+    np.testing.assert_allclose(g_built, g_own, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(jac_built, jac_own, rtol=1e-9,
+                               atol=1e-9 * np.abs(jac_own).max())
+    assert np.abs(jac_own).max() > 1.0  # the path rows and the dynamics are in it

@@ -146,10 +146,18 @@ AGREE_POSTURE_RAD = 1e-3
 #: The status of a start that was not run, because two before it ended at the same point.
 SKIPPED = "skipped: two starts before it ended at the same point"
 
-#: IPOPT through casadi: quiet, exact Hessians of the expanded (SX) graph, a cap on iterations
-#: (a start that hits it is reported as such).
-_IPOPT: dict[str, Any] = {"print_time": False, "expand": True,
-                          "ipopt": {"print_level": 0, "sb": "yes", "max_iter": 300, "tol": 1e-8}}
+#: IPOPT through casadi: quiet, exact derivatives (built node by node, :func:`_program`), a cap
+#: on iterations (a start that hits it is reported as such), and a barrier parameter that
+#: starts at 1e-3 instead of IPOPT's 0.1: every start is near a feasible motion, and on the
+#: samples this takes 30-40 iterations a start instead of up to 80, to the same optima
+#: (bench/README.md, "consistent"). The parameters' multipliers (``calc_lam_p``) are not
+#: computed after a solve: nothing reads them.
+_IPOPT: dict[str, Any] = {"print_time": False, "calc_lam_p": False,
+                          "ipopt": {"print_level": 0, "sb": "yes", "max_iter": 300, "tol": 1e-8,
+                                    "mu_init": 1e-3}}
+
+#: The node-by-node derivatives share their common subexpressions (a third fewer operations).
+_CSE: dict[str, Any] = {"cse": True}
 
 #: IPOPT's statuses of a solved program.
 _SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -492,36 +500,27 @@ def _jerk_misfit(jerk: Any) -> Any:
     return casadi.sumsqr(jerk / TYPICAL_JERK_RADPS3)
 
 
-@functools.cache
-def _program(n: int, edge_objective: EdgeObjective) -> _Program:
-    """Direct transcription on n intervals (module docstring), one NLP for two uses.
+def _node_rows(out: Any, heel: Any, toe: Any, weight: Any, torque_max: Any) -> Any:
+    """What each node adds to the constraints: its :func:`_path` rows and its v̇1 (row
+    :data:`_PATH_ROWS`), from the node function's outputs (one column per node)."""
+    import casadi
 
-    With ``w_fit = 1, w_value = 0`` and the capacity and torque rows relaxed (the foot's
-    kept, or relaxed too where no balanced motion is near the film) it reconciles film and
-    plate (:func:`_reconcile`); with ``w_fit = 0, w_value
-    = 1`` it is the consistent optimum. The Hessian of the Lagrangian is built
-    node by node (:func:`_hessian`).
+    return casadi.vertcat(_path(out, heel, toe, weight, torque_max), out[_A1, :])
+
+
+def _constraints(x_nodes: Any, jerk: Any, rows: Any, h: Any) -> Any:
+    """The program's constraints g from the nodes and their :func:`_node_rows`.
+
+    The path rows kind by kind (every node's first row, then every node's second, ...),
+    then the dynamics interval by interval: θ, θ̇, θ̈ exact under the interval's constant
+    jerk, v1 by the trapezoidal rule on the nodes' v̇1. Linear in ``x_nodes`` (13 rows:
+    θ, θ̇, θ̈, v1; one column per node), ``jerk`` (4 × n) and ``rows``; ``h`` the step [s].
     """
     import casadi
 
-    _, node = _node_functions()  # with the joint torques, which the path bounds
-    layout = _program_parameters(n)
-    p_all = casadi.MX.sym("p", sum(size for _, size in layout))
-    p, i = {}, 0
-    for name, size in layout:
-        p[name] = p_all[i:i + size]
-        i += size
-    x_nodes = casadi.MX.sym("x", 13, n + 1)  # θ, θ̇, θ̈, v1 per node
-    jerk = casadi.MX.sym("j", 4, n)  # the posture's third derivative per interval
-    w = casadi.vertcat(casadi.reshape(x_nodes, -1, 1), casadi.reshape(jerk, -1, 1))
+    n = jerk.shape[1]
     th, om, al, v = x_nodes[0:4, :], x_nodes[4:8, :], x_nodes[8:12, :], x_nodes[12, :]
-    model = casadi.repmat(p["model"], 1, n + 1)
-    out = node.map(n + 1)(th, om, al, v, p["k"].T, model)  # (12, n + 1)
-    split = _split(p["model"])
-    path = _path(out, p["heel"].T, p["toe"].T, split["total_mass"] * split["gravity"],
-                 casadi.repmat(p["torque_max"], 1, n + 1))
-    h = p["h"]
-    accel = out[_A1, :]
+    accel = rows[_PATH_ROWS, :]
     a, b = slice(0, n), slice(1, n + 1)
     dynamics = casadi.vertcat(
         th[:, b] - (th[:, a] + h * om[:, a] + h * h / 2 * al[:, a] + h**3 / 6 * jerk),
@@ -529,19 +528,110 @@ def _program(n: int, edge_objective: EdgeObjective) -> _Program:
         al[:, b] - (al[:, a] + h * jerk),
         v[:, b] - v[:, a] - h / 2 * (accel[:, a] + accel[:, b]),
     )
+    return casadi.vertcat(casadi.reshape(rows[:_PATH_ROWS, :].T, -1, 1),
+                          casadi.reshape(dynamics, -1, 1))
+
+
+def _split_program_parameters(p_all: Any, n: int) -> dict[str, Any]:
+    """The program's parameter vector, by :func:`_program_parameters`' names."""
+    p, i = {}, 0
+    for name, size in _program_parameters(n):
+        p[name] = p_all[i:i + size]
+        i += size
+    return p
+
+
+@functools.cache
+def _program(n: int, edge_objective: EdgeObjective) -> _Program:
+    """Direct transcription on n intervals (module docstring), one NLP for two uses.
+
+    With ``w_fit = 1, w_value = 0`` and the capacity and torque rows relaxed (the foot's
+    kept, or relaxed too where no balanced motion is near the film) it reconciles film and
+    plate (:func:`_reconcile`); with ``w_fit = 0, w_value
+    = 1`` it is the consistent optimum. The objective and constraints are expanded to one
+    SX graph; the constraints' Jacobian (:func:`_jacobian`) and the Lagrangian's Hessian
+    (:func:`_hessian`) are built node by node, which makes the build several times
+    cheaper than casadi's own derivatives of the whole graph, and the solve no slower.
+    """
+    import casadi
+
+    _, node = _node_functions()  # with the joint torques, which the path bounds
+    p_all = casadi.MX.sym("p", sum(size for _, size in _program_parameters(n)))
+    p = _split_program_parameters(p_all, n)
+    x_nodes = casadi.MX.sym("x", 13, n + 1)  # θ, θ̇, θ̈, v1 per node
+    jerk = casadi.MX.sym("j", 4, n)  # the posture's third derivative per interval
+    w = casadi.vertcat(casadi.reshape(x_nodes, -1, 1), casadi.reshape(jerk, -1, 1))
+    th, v = x_nodes[0:4, :], x_nodes[12, :]
+    model = casadi.repmat(p["model"], 1, n + 1)
+    out = node.map(n + 1)(th, x_nodes[4:8, :], x_nodes[8:12, :], v, p["k"].T, model)
+    split = _split(p["model"])
+    rows = _node_rows(out, p["heel"].T, p["toe"].T, split["total_mass"] * split["gravity"],
+                      casadi.repmat(p["torque_max"], 1, n + 1))
+    g = _constraints(x_nodes, jerk, rows, p["h"])
     film = casadi.reshape(p["theta_film"], 4, n + 1)
     misfit = (_node_misfit(th, film, out[_F, :], p["force_target"].T, p["tracked"].T)
               + _jerk_misfit(jerk)) / n
     value = edge_objective(v[0, n], out[_V2, n])
     objective = p["w_fit"] * misfit - p["w_value"] * value
-    g = casadi.vertcat(casadi.reshape(path.T, -1, 1), casadi.reshape(dynamics, -1, 1))
+    nlp = casadi.Function("nlp", [w, p_all], [objective, g]).expand()
+    w_sx, p_sx = casadi.SX.sym("x", w.shape[0]), casadi.SX.sym("p", p_all.shape[0])
+    f_sx, _ = nlp(w_sx, p_sx)
+    grad_f = casadi.Function("grad_f", [w_sx, p_sx], [f_sx, casadi.gradient(f_sx, w_sx)],
+                             ["x", "p"], ["f", "grad_f_x"])
     solver = casadi.nlpsol("consistent", "ipopt", {"x": w, "f": objective, "g": g, "p": p_all},
-                           {**_IPOPT, "hess_lag": _hessian(n, edge_objective)})
+                           {**_IPOPT, "hess_lag": _hessian(n, edge_objective),
+                            "jac_g": _jacobian(n, nlp), "grad_f": grad_f})
     sigma, lam = casadi.MX.sym("lam_f"), casadi.MX.sym("lam_g", g.shape[0])
     lagrangian = casadi.Function("lagrangian", [w, p_all, sigma, lam],
                                  [sigma * objective + casadi.dot(lam, g)])
     return _Program(solver=solver, value=casadi.Function("value", [w, p_all], [value]),
                     n_path=n + 1, n_dynamics=13 * n, lagrangian=lagrangian)
+
+
+def _jacobian(n: int, nlp: Any) -> Any:
+    """The Jacobian of the program's constraints, node by node: (x, p) → (g, ∂g/∂x).
+
+    The constraints (:func:`_constraints`) are linear in the nodes, the jerks and the
+    nodes' own rows (:func:`_node_rows`), and each node's rows depend on that node's 13
+    states alone. So ∂g/∂x = ∂g/∂x|_rows + ∂g/∂rows · blockdiag(∂rows_i/∂x_i): the first two
+    from the linear map (functions of the step h only), the blocks differentiated once on
+    one node and mapped (the same matrix as casadi's Jacobian of the whole program, built
+    in a fraction of its time; ``nlp`` gives g itself).
+    """
+    import casadi
+
+    _, node = _node_functions()
+    x = casadi.SX.sym("x", 13)
+    k_ratio, heel, toe = casadi.SX.sym("K"), casadi.SX.sym("heel"), casadi.SX.sym("toe")
+    model = casadi.SX.sym("model", _N_PARAMETERS)
+    torque_max = casadi.SX.sym("torque_max", len(TORQUE_BOUNDED_JOINTS))
+    out = node(x[0:4], x[4:8], x[8:12], x[12], k_ratio, model)
+    split = _split(model)
+    local = _node_rows(out, heel, toe, split["total_mass"] * split["gravity"], torque_max)
+    block = casadi.Function("node_jacobian", [x, k_ratio, heel, toe, model, torque_max],
+                            [casadi.jacobian(local, x)], _CSE)
+
+    x_lin, jerk_lin = casadi.SX.sym("x", 13, n + 1), casadi.SX.sym("j", 4, n)
+    rows_lin, h_lin = casadi.SX.sym("rows", _PATH_ROWS + 1, n + 1), casadi.SX.sym("h")
+    g_lin = _constraints(x_lin, jerk_lin, rows_lin, h_lin)
+    w_lin = casadi.vertcat(casadi.reshape(x_lin, -1, 1), casadi.reshape(jerk_lin, -1, 1))
+    linear = casadi.Function("linear", [h_lin], [
+        casadi.jacobian(g_lin, w_lin), casadi.jacobian(g_lin, casadi.reshape(rows_lin, -1, 1))])
+
+    n_w = 13 * (n + 1) + 4 * n
+    w = casadi.MX.sym("x", n_w)
+    p_all = casadi.MX.sym("p", sum(size for _, size in _program_parameters(n)))
+    p = _split_program_parameters(p_all, n)
+    nodes = casadi.reshape(w[:13 * (n + 1)], 13, n + 1)
+    blocks = block.map(n + 1)(nodes, p["k"].T, p["heel"].T, p["toe"].T,
+                              casadi.repmat(p["model"], 1, n + 1),
+                              casadi.repmat(p["torque_max"], 1, n + 1))
+    chain = casadi.horzcat(casadi.diagcat(*casadi.horzsplit(blocks, 13)),
+                           casadi.MX(casadi.Sparsity(blocks.shape[0] * (n + 1), 4 * n)))
+    by_w, by_rows = linear(p["h"])
+    return casadi.Function("jac_g", [w, p_all],
+                           [nlp(w, p_all)[1], by_w + casadi.mtimes(by_rows, chain)],
+                           ["x", "p"], ["g", "jac_g_x"])
 
 
 def _hessian(n: int, edge_objective: EdgeObjective) -> Any:
@@ -575,17 +665,14 @@ def _hessian(n: int, edge_objective: EdgeObjective) -> Any:
              - end_weight * edge_objective(x[12], out[_V2]))
     inputs = [x, lam, accel_weight, fit_weight, end_weight, k_ratio, heel, toe, film, target,
               tracked, model, torque_max]
-    block = casadi.Function("node_hessian", inputs, [casadi.triu(casadi.hessian(local, x)[0])])
+    block = casadi.Function("node_hessian", inputs, [casadi.triu(casadi.hessian(local, x)[0])],
+                            _CSE)
 
-    layout = _program_parameters(n)
     n_w, n_g = 13 * (n + 1) + 4 * n, _PATH_ROWS * (n + 1) + 13 * n
     w = casadi.MX.sym("x", n_w)
-    p_all = casadi.MX.sym("p", sum(size for _, size in layout))
+    p_all = casadi.MX.sym("p", sum(size for _, size in _program_parameters(n)))
     lam_f, lam_g = casadi.MX.sym("lam_f"), casadi.MX.sym("lam_g", n_g)
-    p, i = {}, 0
-    for name, size in layout:
-        p[name] = p_all[i:i + size]
-        i += size
+    p = _split_program_parameters(p_all, n)
     fit = lam_f * p["w_fit"] / n
     rate = lam_g[_PATH_ROWS * (n + 1) + 12::13]  # the v1 rows' multipliers, one an interval
     zero = casadi.MX.zeros(1, 1)
