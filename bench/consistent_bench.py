@@ -9,7 +9,7 @@ For each sample session (fitted once, outside the timings) it reports the wall a
 CPU time of the staged solve (``optimize.solve``, the default certified solver,
 median of ``--repeats``) and of the consistent model (``solve_consistent``: the
 reconciliation of film and plate, then IPOPT from the starts of ``STARTS``).
-The consistent model builds its program (casadi, expanded to SX, exact Hessians)
+The consistent model builds its program (casadi, exact derivatives node by node)
 once per process and grid: ``build`` is that, timed alone for each session (the
 program is dropped before), ``cold`` is the first session of a process (build
 included), ``warm`` every later solve (median of ``--repeats``). The load average
