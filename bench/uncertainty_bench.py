@@ -142,16 +142,16 @@ def bench_brute(session_dir: Path, draws: int, *, film_only: bool,
                 hold_cutoff: bool = False) -> None:
     """The fast path against the brute force, ``draws`` base rows: N (D + 2) plain draws.
 
-    Brute force: every draw of the intervals refitted from the raw perturbed film (its
-    gaps bridged and its cut-off chosen by residual analysis again, as ``fit_session``
-    does on a session), its problem drawn, solved on its own (``optimize.solve``: the
-    certified branch and bound with its SLSQP polish) and, with a hill, the filmed and
-    the optimal take-off flown (as on the fast path, ``flown_gain_m``). Draws that share
-    every film factor share their refit in both (the same perturbed film gives the same
-    fit). The Sobol' rows that only the indices need are not made by the brute force.
-    ``hold_cutoff``: the brute force's refits keep the nominal's cut-off (the fast
-    path's), so that what is compared is the rest: the gaps bridged on each draw, each
-    draw solved alone (with its polish).
+    Brute force: every draw of the intervals refitted from its drawn film with the
+    film's gaps left in it (drawn about the fit's model of the film, as on the fast path;
+    the gaps bridged and the cut-off chosen by residual analysis again, as
+    ``fit_session`` does on a session), its problem drawn, solved on its own
+    (``optimize.solve``: the certified branch and bound with its SLSQP polish) and, with
+    a hill, the filmed and the optimal take-off flown (as on the fast path,
+    ``flown_gain_m``). Draws that share every film factor share their refit in both (the
+    same drawn film gives the same fit). The Sobol' rows that only the indices need are
+    not made by the brute force. ``hold_cutoff``: the refits of both keep the nominal's
+    cut-off instead of choosing it again.
     """
     from skijump.uncertainty import analysis
 
@@ -205,7 +205,7 @@ def main() -> None:
     parser.add_argument("--brute-only", action="store_true",
                         help="only the fast path against the brute force")
     parser.add_argument("--brute-hold-cutoff", action="store_true",
-                        help="the brute force's refits keep the nominal's cut-off")
+                        help="the refits of both keep the nominal's cut-off")
     parser.add_argument("--brute-film-only", action="store_true",
                         help="the brute force with the film's sources alone")
     parser.add_argument("--staged", type=int, default=96,

@@ -9,6 +9,7 @@ from skijump.fit.filtering import (
     Gap,
     bridge_gaps,
     butter_lowpass,
+    butter_lowpass_bank,
     find_gaps,
     min_filter_length,
     residual_analysis,
@@ -72,6 +73,42 @@ def test_bridge_gaps_needs_two_valid_samples():
     x[3] = 1.0
     with pytest.raises(ValueError, match="at least 2 valid samples, found 1"):
         bridge_gaps(x, max_gap=20)
+
+
+@given(n=st.integers(min_filter_length(order=4), 90), columns=st.integers(1, 4),
+       order=st.integers(1, 4), seed=st.integers(0, 2**16))
+@settings(max_examples=25, deadline=None)
+def test_the_filter_bank_is_the_filter_at_every_cutoff(n, columns, order, seed):
+    x = np.cumsum(np.random.default_rng(seed).standard_normal((n, columns)), axis=0)
+    cutoffs = np.array([1.0, 7.5, 33.0, 89.0])
+    bank = butter_lowpass_bank(x, 200.0, cutoffs_hz=cutoffs, order=order)
+    assert bank.shape == (4, n, columns)
+    for filtered, cutoff in zip(bank, cutoffs, strict=True):
+        np.testing.assert_allclose(filtered, butter_lowpass(x, 200.0, cutoff_hz=cutoff,
+                                                            order=order), rtol=0, atol=1e-12)
+
+
+def test_the_filter_bank_refuses_what_the_filter_refuses():
+    n = min_filter_length(order=2)
+    with pytest.raises(ValueError, match="padlen"):
+        butter_lowpass_bank(np.zeros((n - 1, 2)), 100.0, cutoffs_hz=[5.0, 10.0])
+
+
+def test_residual_analysis_by_kept_operators_is_the_filtered_one(monkeypatch):
+    # The operators (a film of n frames filtered at every trial cut-off as a matrix
+    # product) against the bank itself: the same residual curve and cut-off.
+    from skijump.fit import filtering
+
+    rng = np.random.default_rng(4)
+    t = np.arange(73) / 200.0
+    x = np.stack([np.sin(2 * np.pi * f * t) for f in (1.0, 2.5, 4.0)], axis=-1) + \
+        rng.normal(0.0, 0.01, (73, 3))
+    kept = residual_analysis(x, 200.0)
+    monkeypatch.setattr(filtering, "_OPERATOR_LIMIT", 0)
+    filtered = residual_analysis(x, 200.0)
+    np.testing.assert_allclose(kept.residual, filtered.residual, rtol=1e-10)
+    assert kept.cutoff_hz == pytest.approx(filtered.cutoff_hz, abs=1e-9)
+    assert 4.0 < kept.cutoff_hz < 30.0
 
 
 def test_residual_analysis_finds_a_cutoff_between_signal_and_noise():

@@ -98,6 +98,96 @@ def test_a_film_source_is_refitted_and_moves_the_filmed_speed(nominal):
     assert filmed.low - 0.5 < filmed.nominal < filmed.high + 0.5
 
 
+def _drawn_films(monkeypatch, nominal, spreads, *, brute=False):
+    """The films the refits were given (``fit.fit_session`` recorded), and the result."""
+    seen = []
+    refit = fit.fit_session
+
+    def recording(session):
+        seen.append(np.array(session.film.position_m))
+        return refit(session)
+
+    monkeypatch.setattr(fit, "fit_session", recording)
+    session, fitted, solution = nominal
+    result = run_uncertainty(session, fitted, solution, draws=1, seed=3, brute=brute,
+                             spreads={**ZERO, **spreads})
+    return seen, result
+
+
+def test_a_film_draw_is_made_about_the_fits_model_of_the_film(monkeypatch, nominal):
+    from skijump.uncertainty.sources import model_film
+
+    session, fitted, _ = nominal
+    model = model_film(fitted, fps=session.film.fps)
+    # No digitising noise (the sync drawn alone): every drawn film is the model itself,
+    # gaps filled; the brute force's keeps the film's gaps for its refit to bridge.
+    films, result = _drawn_films(monkeypatch, nominal, {"sync_s": 1e-3})
+    assert len(films) == 3 and result.failed == 0
+    gaps = np.isnan(session.film.position_m)
+    assert gaps.any()
+    for film in films:
+        np.testing.assert_array_equal(film, model)
+    films, _ = _drawn_films(monkeypatch, nominal, {"sync_s": 1e-3}, brute=True)
+    for film in films:
+        np.testing.assert_array_equal(np.isnan(film), gaps)
+        np.testing.assert_array_equal(film[~gaps], model[~gaps])
+    # With digitising noise the draws scatter about the model by the spread.
+    films, _ = _drawn_films(monkeypatch, nominal, {"digitising_px": 1.0})
+    from skijump.uncertainty.sources import metres_per_px
+
+    scatter = np.sqrt(np.mean((np.array(films) - model) ** 2)) / metres_per_px(session)
+    assert scatter == pytest.approx(1.0, rel=0.05)
+
+
+def test_the_model_of_the_film_keeps_the_fits_centre_of_mass_path(nominal):
+    # The low-passed landmarks alone round the step of the acceleration at the edge, and
+    # a refit of them reads a filmed speed 0.02 m/s off; moved onto the fit's own path
+    # of the centre of mass (the plate's impulse), the refit gives the nominal's.
+    from skijump.uncertainty.sources import model_film
+
+    session, fitted, _ = nominal
+
+    def filmed_speed(points):
+        refit = fit.fit_session(dataclasses.replace(
+            session, film=dataclasses.replace(session.film, position_m=points),
+            filter=dataclasses.replace(session.filter, cutoff_hz=fitted.filter_cutoff_hz)))
+        return float(np.hypot(*refit.kinematics.state_at(refit.takeoff_end_s)[1]))
+
+    nominal_speed = float(np.hypot(*fitted.kinematics.state_at(fitted.takeoff_end_s)[1]))
+    model = model_film(fitted, fps=session.film.fps)
+    assert abs(filmed_speed(model) - nominal_speed) < 2e-3
+    assert abs(filmed_speed(fitted.kinematics.position_m) - nominal_speed) > 1e-2
+    # A whole frame moved: the posture is the low-passed one.
+    from skijump.fit.kinematics import posture_over_time
+
+    np.testing.assert_allclose(posture_over_time(model), fitted.kinematics.posture_rad,
+                               atol=1e-12)
+
+
+def test_a_film_source_gives_the_same_intervals_for_the_same_seed(nominal):
+    spreads = {"digitising_px": 1.0, "calibration_px": 0.3}
+    first = _run(nominal, spreads, draws=1, seed=5).as_dict()
+    assert json.dumps(first) == json.dumps(_run(nominal, spreads, draws=1, seed=5).as_dict())
+    assert _run(nominal, spreads, draws=1, seed=6).as_dict()["intervals"] != \
+        first["intervals"]
+
+
+def test_the_fast_path_matches_the_brute_force_draw_for_draw(nominal):
+    # The same design and seed: the fast path fills the film's gaps from the model, the
+    # brute force bridges them again on each draw; both choose the cut-off again.
+    session, fitted, solution = nominal
+    spreads = {**ZERO, "digitising_px": 1.0, "sync_s": 1e-3, "calibration_px": 0.25}
+    found = [run_uncertainty(session, fitted, solution, draws=2, seed=1, brute=brute,
+                             spreads=spreads) for brute in (False, True)]
+    assert found[0].interval_draws == found[1].evaluations == 2 * (3 + 2)
+    for quantity, brute in found[1].intervals.items():
+        fast = found[0].intervals[quantity]
+        width = brute.high - brute.low
+        assert width > 0
+        assert abs(fast.low - brute.low) < 0.1 * width
+        assert abs(fast.high - brute.high) < 0.1 * width
+
+
 def test_the_sync_source_moves_only_through_the_refit(nominal):
     result = _run(nominal, {"sync_s": 0.004}, draws=2)
     assert result.failed == 0
