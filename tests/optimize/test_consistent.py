@@ -103,13 +103,23 @@ def test_the_centre_of_pressure_stays_under_the_foot(run):
     assert np.all(moment >= heel * force[loaded] - slack)
     assert np.all(moment <= toe * force[loaded] + slack)
     # The bounds are the foot's: the balanced samples' film and plate reconcile with the centre
-    # of pressure under it, so nothing is widened.
+    # of pressure under it, so nothing is widened; only the toe is kept behind the table's edge
+    # (where the ankle is at the last node) over the last nodes.
     foot_heel, foot_toe = consistent.FOOT_ON_SKI_M
     filmed_heel = filmed["cop_heel_x_m"] - filmed["ankle_x_m"]
     filmed_toe = filmed["cop_toe_x_m"] - filmed["ankle_x_m"]
     np.testing.assert_allclose(filmed_heel, motion["cop_heel_x_m"] - ankle, atol=1e-9)
     np.testing.assert_allclose(filmed_heel, foot_heel, atol=1e-9)
-    np.testing.assert_allclose(filmed_toe, foot_toe, atol=1e-9)
+    edge = filmed["ankle_x_m"][-1]
+    assert np.all(filmed_toe <= foot_toe + 1e-9)
+    np.testing.assert_allclose(filmed_toe[:-3], foot_toe, atol=1e-9)
+    assert filmed_toe[-1] == pytest.approx(0.0, abs=0.005)
+    for name, m in (("optimum", motion), ("filmed", filmed)):
+        f = m["normal_force_n"]
+        pushing = f > 1.0
+        assert np.all(m["cop_toe_x_m"] <= edge + 0.005), name
+        beyond = (m["cop_x_m"] - edge)[pushing] * f[pushing]
+        assert np.all(beyond <= slack + 0.005 * f[pushing]), name  # the table pushes behind it
     cop = (filmed["cop_x_m"] - filmed["ankle_x_m"])[loaded]
     f = filmed["normal_force_n"][loaded]
     assert np.all(cop * f >= foot_heel * f - slack) and np.all(cop * f <= foot_toe * f + slack)

@@ -198,3 +198,8 @@ def test_the_program_s_jacobian_built_node_by_node_is_casadi_s_own():
     np.testing.assert_allclose(jac_built, jac_own, rtol=1e-9,
                                atol=1e-9 * np.abs(jac_own).max())
     assert np.abs(jac_own).max() > 1.0  # the path rows and the dynamics are in it
+
+
+def test_the_toe_is_kept_behind_the_table_s_edge():
+    ankle = np.array([-0.5, -0.3, -0.15, -0.04])  # the ankle reaches the edge's x, -0.04 m
+    np.testing.assert_allclose(consistent.toe_behind_edge(0.2, ankle), [0.2, 0.2, 0.11, 0.0])

@@ -91,6 +91,7 @@ __all__ = [
     "model_parameters",
     "node_functions",
     "solve_consistent",
+    "toe_behind_edge",
 ]
 
 #: Intervals of the time grid over the take-off (a 0.2 s take-off: 6.7 ms; the film's 200 fps
@@ -879,6 +880,26 @@ def _foot_bounds(values: NDArray[np.float64]
     return heel - 1e-6, toe + 1e-6
 
 
+def toe_behind_edge(toe_m: float, ankle_x_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The toe's bound at each node [m ahead of the ankle], kept behind the table's edge.
+
+    The table cannot push beyond its edge, so the centre of pressure stays behind it: at
+    node i at most x_edge − x_ankle(t_i) ahead of the ankle, with x_edge the ankle's position
+    when the take-off ends (the last node: the skis leave the table there, the sample
+    generator's convention; beyond the paper, docs/model.md).
+
+    Parameters
+    ----------
+    toe_m
+        The foot's toe [m ahead of the ankle] (:data:`FOOT_ON_SKI_M`).
+    ankle_x_m
+        The filmed ankle along the table at the nodes [m]: the optimum's ankle travels the
+        filmed distance to within its change of speed (0.2 % on the samples, under a
+        millimetre over the last nodes).
+    """
+    return np.minimum(toe_m, ankle_x_m[-1] - ankle_x_m)
+
+
 def _near_film(x: NDArray[np.float64], n: int, theta_film: NDArray[np.float64]) -> bool:
     """Whether a reconciled trajectory's posture stays within the film's noise.
 
@@ -1032,12 +1053,15 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
               "torque_max": np.zeros(len(TORQUE_BOUNDED_JOINTS))}  # free while reconciling
     start_r = _pack(theta_r, omega_r, alpha_r, v1_r, jerk_r)
     # First with the centre of pressure under the foot (the filmed body was balanced) ...
-    foot = {"heel": np.full(n + 1, FOOT_ON_SKI_M[0]), "toe": np.full(n + 1, FOOT_ON_SKI_M[1])}
+    on_foot = {"heel": np.full(n + 1, FOOT_ON_SKI_M[0]),
+               "toe": toe_behind_edge(FOOT_ON_SKI_M[1],
+                                      np.interp(time_s, t_film[on_table], ankle[:, 0]))}
     balanced_rows = np.concatenate([np.zeros(n_path), np.full(n_path, -np.inf),
                                     np.zeros(2 * n_path), free_torques,
                                     np.zeros(program.n_dynamics)])
     reconciled = _run(program, start_r,
-                      _program_values(n, model=plain, w_fit=1.0, w_value=0.0, **common, **foot),
+                      _program_values(n, model=plain, w_fit=1.0, w_value=0.0, **common,
+                                      **on_foot),
                       lbx, ubx, balanced_rows, ubg)
     within_foot = (reconciled.status in _SOLVED and reconciled.violation < FEASIBILITY_TOL
                    and _near_film(reconciled.x, n, theta_r))
@@ -1059,8 +1083,7 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
     margin = capacity_margin(values_f[:, _F], values_f[:, _CAP])
     params = _parameter_values(fit, margin, -ankle_y)
     if within_foot:  # the filmed motion keeps the foot (within ε): no widening
-        heel = np.full(n + 1, FOOT_ON_SKI_M[0])
-        toe = np.full(n + 1, FOOT_ON_SKI_M[1])
+        heel, toe = on_foot["heel"], on_foot["toe"]
     else:
         heel, toe = _foot_bounds(values_f)
     filmed = _motion(params, time_s, theta_f, omega_f, alpha_f, v1_f, k_grid, ankle_y, ankle_x0,
