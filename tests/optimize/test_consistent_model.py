@@ -106,24 +106,33 @@ def test_the_mass_weighted_chain_regroups_the_chain_s_sums():
     np.testing.assert_allclose(com, expected, atol=1e-12)
 
 
+def _program_point(n: int, rng: np.random.Generator):
+    """A point of the n-interval program: (x, parameters for (w_fit, w_value)) at random."""
+    nodes = np.tile(np.concatenate([np.radians([60.0, 120.0, 100.0, 150.0]), np.zeros(8),
+                                    [20.0]]), (n + 1, 1))
+    nodes[:, :12] += rng.normal(0.0, 0.3, (n + 1, 12))
+    x = np.concatenate([nodes.ravel(), rng.normal(0.0, 100.0, 4 * n)])
+    model = consistent._parameter_values(_Fit(), 30.0, SURFACE_Y)  # type: ignore[arg-type]
+
+    def params(w_fit: float, w_value: float) -> np.ndarray:
+        return consistent._program_values(
+            n, model=model, k=rng.uniform(0.0, 1.0, n + 1), h=0.05,
+            heel=np.full(n + 1, -0.1), toe=np.full(n + 1, 0.2),
+            theta_film=rng.normal(2.0, 0.3, 4 * (n + 1)),
+            force_target=rng.normal(900.0, 50.0, n + 1), tracked=[0, 1, 1, 1, 0],
+            w_fit=w_fit, w_value=w_value, torque_max=[300.0, 350.0, 400.0])
+    return x, params
+
+
 def test_the_program_s_hessian_built_node_by_node_is_casadi_s_own():
     import casadi
 
     n = 4
     program = consistent._program(n, consistent.OBJECTIVES[Objective.SPEED])
     rng = np.random.default_rng(3)
-    nodes = np.tile(np.concatenate([np.radians([60.0, 120.0, 100.0, 150.0]), np.zeros(8),
-                                    [20.0]]), (n + 1, 1))
-    nodes[:, :12] += rng.normal(0.0, 0.3, (n + 1, 12))
-    x = np.concatenate([nodes.ravel(), rng.normal(0.0, 100.0, 4 * n)])
-    model = consistent._parameter_values(_Fit(), 30.0, SURFACE_Y)  # type: ignore[arg-type]
+    x, parameters = _program_point(n, rng)
     for w_fit, w_value in ((1.0, 0.0), (0.0, 1.0)):
-        params = consistent._program_values(
-            n, model=model, k=rng.uniform(0.0, 1.0, n + 1), h=0.05,
-            heel=np.full(n + 1, -0.1), toe=np.full(n + 1, 0.2),
-            theta_film=rng.normal(2.0, 0.3, 4 * (n + 1)),
-            force_target=rng.normal(900.0, 50.0, n + 1), tracked=[0, 1, 1, 1, 0],
-            w_fit=w_fit, w_value=w_value, torque_max=[300.0, 350.0, 400.0])
+        params = parameters(w_fit, w_value)
         lam_f, lam_g = 0.7, rng.normal(0.0, 1.0, consistent._PATH_ROWS * (n + 1) + 13 * n)
         w = casadi.SX.sym("w", x.size)
         own = casadi.Function("own", [w], [casadi.hessian(
@@ -174,18 +183,8 @@ def test_the_program_s_jacobian_built_node_by_node_is_casadi_s_own():
 
     n = 4
     program = consistent._program(n, consistent.OBJECTIVES[Objective.SPEED])
-    rng = np.random.default_rng(5)
-    nodes = np.tile(np.concatenate([np.radians([60.0, 120.0, 100.0, 150.0]), np.zeros(8),
-                                    [20.0]]), (n + 1, 1))
-    nodes[:, :12] += rng.normal(0.0, 0.3, (n + 1, 12))
-    x = np.concatenate([nodes.ravel(), rng.normal(0.0, 100.0, 4 * n)])
-    model = consistent._parameter_values(_Fit(), 30.0, SURFACE_Y)  # type: ignore[arg-type]
-    params = consistent._program_values(
-        n, model=model, k=rng.uniform(0.0, 1.0, n + 1), h=0.05,
-        heel=np.full(n + 1, -0.1), toe=np.full(n + 1, 0.2),
-        theta_film=rng.normal(2.0, 0.3, 4 * (n + 1)),
-        force_target=rng.normal(900.0, 50.0, n + 1), tracked=[0, 1, 1, 1, 0],
-        w_fit=1.0, w_value=0.0, torque_max=[300.0, 350.0, 400.0])
+    x, parameters = _program_point(n, np.random.default_rng(5))
+    params = parameters(1.0, 0.0)
     # The constraints are the Lagrangian's gradient in its multipliers.
     n_g = consistent._PATH_ROWS * (n + 1) + 13 * n
     w, lam = casadi.SX.sym("w", x.size), casadi.SX.sym("lam", n_g)
