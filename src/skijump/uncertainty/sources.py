@@ -67,7 +67,8 @@ class SourceInfo:
 #: The registry of sources (docs/uncertainty.md gives each one's justification).
 SOURCES: Mapping[Source, SourceInfo] = {
     Source.DIGITISING: SourceInfo(
-        "px", 1.0, "independent Gaussian noise on every digitised point, each axis"),
+        "px", 1.0, "independent Gaussian noise on every digitised point, each axis, about "
+        "the fit's model of the film (model_film)"),
     Source.CALIBRATION: SourceInfo(
         "-", None, "one Gaussian scale error of the table frame, about the edge (a film "
         "without control points; with them calibration_px draws the calibration)"),
