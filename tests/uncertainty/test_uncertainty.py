@@ -139,6 +139,30 @@ def test_a_film_draw_is_made_about_the_fits_model_of_the_film(monkeypatch, nomin
     assert scatter == pytest.approx(1.0, rel=0.05)
 
 
+def test_a_film_without_arms_is_drawn_without_them(monkeypatch, nominal):
+    # The model has the arms the fit placed; a drawn film leaves them out again, for its
+    # refit to place them as the nominal fit did.
+    from skijump.core.body import ARM_LANDMARKS, LANDMARKS
+
+    session, _, _ = nominal
+    points = np.array(session.film.position_m)
+    arms = [LANDMARKS.index(name) for name in ARM_LANDMARKS]
+    points[:, arms, :] = np.nan
+    armless = dataclasses.replace(session, film=dataclasses.replace(session.film,
+                                                                    position_m=points))
+    assert not armless.film.arms_filmed
+    fitted = fit.fit_session(armless)
+    problem = dataclasses.replace(fitted.problem, method=SolverMethod.GRID,
+                                  grid_step_rad=math.radians(2.0))
+    fitted = dataclasses.replace(fitted, problem=problem)
+    films, result = _drawn_films(monkeypatch, (armless, fitted, optimize.solve(problem)),
+                                 {"digitising_px": 1.0})
+    assert len(films) == 3 and result.failed == 0
+    for film in films:
+        assert np.isnan(film[:, arms, :]).all()
+        assert np.isfinite(np.delete(film, arms, axis=1)).all()
+
+
 def test_the_model_of_the_film_keeps_the_fits_centre_of_mass_path(nominal):
     # The low-passed landmarks alone round the step of the acceleration at the edge, and
     # a refit of them reads a filmed speed 0.02 m/s off; moved onto the fit's own path
