@@ -14,11 +14,11 @@ draw re-runs:
   sources.model_film`: the low-passed landmarks on the fit's centre-of-mass path),
   not about the film itself: a parametric bootstrap, so that a draw carries the
   film's noise once (docs/uncertainty.md, "What a draw of the film is made from").
-  The fast path holds the low-pass's cut-off at the nominal fit's and fills the
-  film's gaps from the model; ``brute=True`` leaves the gaps for the refit to bridge
-  and chooses the cut-off again. Draws of the Saltelli design that share the fit
-  factors share one refit; the events' timing moves where the fit is read, without
-  a refit;
+  Every refit chooses the low-pass's cut-off again by residual analysis, as the
+  nominal fit did (``hold_cutoff`` holds the nominal's). The fast path fills the
+  film's gaps from the model; ``brute=True`` leaves them for the refit to bridge.
+  Draws of the Saltelli design that share the fit factors share one refit; the
+  events' timing moves where the fit is read, without a refit;
 - every draw's staged programs are solved on its perturbed problem, all draws
   together (:func:`skijump.optimize.batch.solve_many`, every stage still proved), or
   one after another with a given ``solve`` (the distance objective);

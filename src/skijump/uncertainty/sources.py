@@ -6,7 +6,8 @@ turns it into its perturbation through a generator seeded by (seed, source, u),
 so a source may perturb many numbers at once (every digitised point, every
 segment) and still be one factor. Each source's distribution and why it is
 what it is: docs/uncertainty.md. A spread of 0 leaves its input exactly at the
-nominal value.
+nominal value, but for the digitising: a refitted draw's film is the fit's model of
+the film (:func:`model_film`) plus the digitising noise, so at 0 it is the model.
 """
 
 from __future__ import annotations
@@ -223,7 +224,7 @@ def model_film(fitted: FitResult, /, *, fps: float) -> NDArray[np.float64]:
     neither a posture nor a length, and moves the centre of mass by itself.
 
     Why: the parametric bootstrap draws new data from the fitted model plus noise of
-    the estimated size (Efron & Tibshirani 1993, ch. 6.5), so that a draw has the
+    the estimated size (Efron & Tibshirani 1993, §6.5), so that a draw has the
     noise the film has, not the film's noise and the draw's on top (docs/
     uncertainty.md, "What a draw of the film is made from"). The low-pass alone is
     not that model for the centre of mass: it rounds the step of the acceleration at
