@@ -283,8 +283,11 @@ def test_the_consistent_model_gets_intervals_from_its_own_draws(nominal):
 
 
 def test_default_spreads_come_from_the_session(nominal):
-    session, _, _ = nominal
-    spreads = resolve_spreads(session, {})
+    session, fitted, _ = nominal
+    spreads = resolve_spreads(session, fitted, {})
+    # The digitising noise is the fit's residual: the film about the fit's model of it, in px
+    # (the sample was digitised with 0.8 px of noise).
+    assert spreads[Source.DIGITISING] == pytest.approx(0.79, abs=0.02)
     assert spreads[Source.SYNC] == pytest.approx(1 / (session.film.fps * math.sqrt(12)))
     # A homography with a residual: its control points are drawn, not a scale.
     k = session.film.calibration.control_points
@@ -293,7 +296,8 @@ def test_default_spreads_come_from_the_session(nominal):
         session.film.calibration.reprojection_rms_px * math.sqrt(k / (2 * k - 8)))
     assert spreads[Source.EVENTS] == pytest.approx(1 / (session.film.fps * math.sqrt(12)))
     assert spreads[Source.SEGMENTS] == SOURCES[Source.SEGMENTS].default
-    assert resolve_spreads(session, {"segments_rel": 0.5})[Source.SEGMENTS] == 0.5
+    given = resolve_spreads(session, fitted, {"segments_rel": 0.5, "digitising_px": 1.5})
+    assert given[Source.SEGMENTS] == 0.5 and given[Source.DIGITISING] == 1.5
 
 
 def test_interval_takes_the_central_ninety_percent():

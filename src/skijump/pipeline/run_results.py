@@ -554,7 +554,7 @@ def resolved_config(session: Session, fit: FitResult) -> dict[str, Any]:
 
     config["uncertainty"] = {"draws": session.uncertainty.draws, "seed": session.uncertainty.seed,
                              "spread": {source.value: spread for source, spread
-                                        in resolve_spreads(session).items()}}
+                                        in resolve_spreads(session, fit).items()}}
     for name, value in raw.items():  # sections this module does not resolve, kept as written
         if isinstance(value, dict) and name not in config:
             config[name] = value

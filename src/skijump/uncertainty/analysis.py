@@ -595,7 +595,7 @@ def run_uncertainty(session: Session, fitted: FitResult, solution: StagedSolutio
     seed = settings.seed if seed is None else seed
     if draws <= 0:
         return None
-    resolved = resolve_spreads(session, spreads)
+    resolved = resolve_spreads(session, fitted, spreads)
     active = [s for s in Source if resolved[s] > 0]
     never_filmed = np.all(np.isnan(session.film.position_m), axis=0)
     film_model = np.where(never_filmed, np.nan, model_film(fitted, fps=session.film.fps))

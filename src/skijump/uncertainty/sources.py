@@ -26,6 +26,7 @@ from skijump.core.settings import UNCERTAINTY_SOURCES
 __all__ = ["Source", "SourceInfo", "SOURCES", "FIT_SOURCES", "resolve_spreads",
            "source_generator", "metres_per_px",
            "calibration_scale_sd", "control_noise_px", "control_residual_dof",
+           "digitising_noise_px",
            "event_timing_sd", "model_film", "perturb_points", "perturb_calibration"]
 
 
@@ -68,7 +69,7 @@ class SourceInfo:
 #: The registry of sources (docs/uncertainty.md gives each one's justification).
 SOURCES: Mapping[Source, SourceInfo] = {
     Source.DIGITISING: SourceInfo(
-        "px", 1.0, "independent Gaussian noise on every digitised point, each axis, about "
+        "px", None, "independent Gaussian noise on every digitised point, each axis, about "
         "the fit's model of the film (model_film)"),
     Source.CALIBRATION: SourceInfo(
         "-", None, "one Gaussian scale error of the table frame, about the edge (a film "
@@ -143,6 +144,28 @@ def control_noise_px(session: Session, /) -> float:
     return float(report.reprojection_rms_px * math.sqrt(k / dof))
 
 
+#: Digitising noise [px] where the film leaves no residual to estimate it from (our
+#: assumption: repeated digitising of a high-speed frame commonly agrees to 0.5-2 px).
+FALLBACK_DIGITISING_PX = 1.0
+
+
+def digitising_noise_px(session: Session, fitted: FitResult, /) -> float:
+    """Default SD of the digitising noise, per point and axis [px]: the fit's residual.
+
+    The RMS, over every filmed point and both axes, of the film's distance from the
+    fit's model of it (:func:`model_film`), in pixels at :func:`metres_per_px`: the
+    noise the parametric bootstrap draws is then of the size the film shows (Efron &
+    Tibshirani 1993, ch. 6.5). On the generated samples, digitised with 0.8 px of
+    noise (tools/samplegen), it reads 0.78-0.79 px. :data:`FALLBACK_DIGITISING_PX`
+    where no point is filmed.
+    """
+    residual = session.film.position_m - model_film(fitted, fps=session.film.fps)
+    finite = residual[np.isfinite(residual)]
+    if finite.size == 0:
+        return FALLBACK_DIGITISING_PX
+    return float(np.sqrt(np.mean(finite**2)) / metres_per_px(session))
+
+
 def event_timing_sd(session: Session, /) -> float:
     """Default SD of the take-off events' timing error [s].
 
@@ -177,11 +200,12 @@ def calibration_scale_sd(session: Session, /) -> float:
     return float(rms_m / diagonal) if diagonal > 0 else UNCALIBRATED_SCALE
 
 
-def resolve_spreads(session: Session, overrides: Mapping[str, float] | None = None
-                    ) -> dict[Source, float]:
+def resolve_spreads(session: Session, fitted: FitResult,
+                    overrides: Mapping[str, float] | None = None) -> dict[Source, float]:
     """Every source's spread: the session's ``[uncertainty.spread]``, else the default.
 
-    Defaults read from the session: calibration (:func:`calibration_scale_sd`,
+    Defaults read from the session and its fit: digitising (the fit's residual,
+    :func:`digitising_noise_px`), calibration (:func:`calibration_scale_sd`,
     :func:`control_noise_px`), sync (a uniform error over one film frame:
     1 / (fps sqrt 12) [s]), event timing (:func:`event_timing_sd`).
     """
@@ -190,6 +214,8 @@ def resolve_spreads(session: Session, overrides: Mapping[str, float] | None = No
     for source, info in SOURCES.items():
         if source.value in given:
             spreads[source] = float(given[source.value])
+        elif source is Source.DIGITISING:
+            spreads[source] = digitising_noise_px(session, fitted)
         elif source is Source.CALIBRATION:
             spreads[source] = calibration_scale_sd(session)
         elif source is Source.SYNC:
