@@ -4,13 +4,18 @@ Run from the repository root::
 
     python bench/uncertainty_bench.py [--session sample_data/li-baoquan-k45] [--draws 8]
                                       [--brute-draws 8] [--skip-run] [--staged 96]
+                                      [--consistent-draws 16]
                                       [--staged-repeats 3] [--blas-threads N] [--brute-only]
                                       [--brute-hold-cutoff] [--brute-film-only]
 
 It reports
 
-- the wall time ``run_session`` adds with the default ``[uncertainty]`` beside the same run
-  with ``draws = 0`` (both into a temporary folder, the runs interleaved);
+- the wall and CPU time ``run_session`` adds with the default ``[uncertainty]`` (the
+  consistent model's draws included) and with ``consistent_draws = 0`` beside the same run
+  with ``draws = 0`` (each into a temporary folder, the runs interleaved);
+- the consistent model's draws (``--consistent-draws``): each warm-started from the nominal
+  (what a run does) beside from scratch (the multi-start), CPU time a draw, and how far
+  apart their optima's speeds are;
 - the staged certified solve of ``--staged`` drawn problems of the fitted session, all
   together (``skijump.optimize.batch.solve_many``, what a run does) beside one after
   another (``skijump.optimize.solve``) in the same process, wall and CPU time a draw (the
@@ -40,6 +45,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from skijump import fit, ingest, optimize
 from skijump.pipeline.session import run_session
@@ -48,31 +54,95 @@ from skijump.uncertainty import Source, run_uncertainty
 FILM_SOURCES = (Source.DIGITISING, Source.CALIBRATION, Source.SYNC, Source.CALIBRATION_POINTS)
 
 
-def _copy(session: Path, folder: Path, draws: int | None) -> Path:
-    target = folder / f"{session.name}-{'default' if draws is None else draws}"
+#: The run_session configurations timed side by side: name -> the [uncertainty] table added
+#: (None: the session's own, i.e. the defaults).
+RUN_CASES: dict[str, str | None] = {
+    "default": None,
+    "consistent_draws = 0": "consistent_draws = 0",
+    "draws = 0": "draws = 0",
+}
+
+
+def _copy(session: Path, folder: Path, name: str, table: str | None) -> Path:
+    target = folder / f"{session.name}-{name.replace(' ', '').replace('=', '-')}"
     shutil.copytree(session, target, ignore=shutil.ignore_patterns("truth.json"))
-    if draws is not None:
+    if table is not None:
         toml = target / "session.toml"
         toml.write_text(toml.read_text(encoding="utf-8").rstrip("\n")
-                        + f"\n\n[uncertainty]\ndraws = {draws}\n", encoding="utf-8")
+                        + f"\n\n[uncertainty]\n{table}\n", encoding="utf-8")
     return target
 
 
 def bench_run(session: Path, repeats: int) -> None:
+    """``run_session`` with the default ``[uncertainty]`` (the consistent draws included),
+    with ``consistent_draws = 0`` (the staged draws alone) and with ``draws = 0``, the runs
+    interleaved, wall and CPU time, the best of ``repeats`` each."""
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        on, off = _copy(session, folder, None), _copy(session, folder, 0)
-        times: dict[str, list[float]] = {"default": [], "draws = 0": []}
-        run_session(off, folder / "out" / "warm-up", force=True)  # imports, not timed
+        paths = {name: _copy(session, folder, name, table) for name, table in RUN_CASES.items()}
+        walls: dict[str, list[float]] = {name: [] for name in RUN_CASES}
+        cpus: dict[str, list[float]] = {name: [] for name in RUN_CASES}
+        run_session(paths["draws = 0"], folder / "out" / "warm-up", force=True)  # imports
         for _ in range(repeats):
-            for name, path in (("draws = 0", off), ("default", on)):
-                started = time.perf_counter()
-                run_session(path, folder / "out" / name, force=True)
-                times[name].append(time.perf_counter() - started)
-        best = {k: min(v) for k, v in times.items()}
-        added = best["default"] - best["draws = 0"]
-        print(f"run_session, best of {repeats}: default {best['default']:.2f} s, "
-              f"draws = 0 {best['draws = 0']:.2f} s, added {added:.2f} s")
+            for name in reversed(RUN_CASES):
+                started, cpu = time.perf_counter(), time.process_time()
+                run_session(paths[name], folder / "out" / name, force=True)
+                walls[name].append(time.perf_counter() - started)
+                cpus[name].append(time.process_time() - cpu)
+        wall = {k: min(v) for k, v in walls.items()}
+        cpu = {k: min(v) for k, v in cpus.items()}
+        print(f"run_session, best of {repeats}, load {os.getloadavg()[0]:.1f}: " + ", ".join(
+            f"{name} {wall[name]:.2f} s wall ({cpu[name]:.2f} s CPU)" for name in RUN_CASES))
+        for name in ("default", "consistent_draws = 0"):
+            print(f"  {name} adds {wall[name] - wall['draws = 0']:.2f} s wall "
+                  f"({cpu[name] - cpu['draws = 0']:.2f} s CPU) to draws = 0")
+
+
+def bench_consistent_draws(session_dir: Path, count: int) -> None:
+    """The consistent model's draws: each of the first ``count`` plain draws of the default
+    design solved warm-started from the nominal (what a run does) and from scratch (the
+    multi-start), CPU time a draw, and how far the warm-started optimum's speed is from the
+    multi-start's (the draws that land on another local optimum)."""
+    import numpy as np
+
+    from skijump.uncertainty import analysis
+
+    session = ingest.read_session(session_dir)
+    fitted = fit.fit_session(session)
+    solution = optimize.solve(fitted.problem)
+    nominal = optimize.solve_consistent(fitted, solution)
+    drawn: dict[str, Any] = {}
+    keep = analysis._consistent_intervals
+
+    def capture(consistent, fits, solved, *args, **kwargs):  # type: ignore[no-untyped-def]
+        drawn.update(fits=fits, solved=solved)
+        return keep(consistent, {}, solved, *args, **kwargs)
+
+    analysis._consistent_intervals = capture  # type: ignore[assignment]
+    try:
+        run_uncertainty(session, fitted, solution, consistent=nominal, consistent_draws=count)
+    finally:
+        analysis._consistent_intervals = keep  # type: ignore[assignment]
+    fits, solved = drawn["fits"], drawn["solved"]
+    optimize.solve_consistent(fitted, solution, warm=nominal)  # the warm solver's build
+    apart, warm_cpu, cold_cpu, fell_back = [], [], [], 0
+    for row, fit_draw in fits.items():
+        cpu = time.process_time()
+        cold = optimize.solve_consistent(fit_draw, solved[row])
+        cold_cpu.append(time.process_time() - cpu)
+        cpu = time.process_time()
+        warm = optimize.solve_consistent(fit_draw, solved[row], warm=nominal)
+        warm_cpu.append(time.process_time() - cpu)
+        fell_back += len(warm.starts) > 1
+        apart.append(warm.optimum.final_speed_mps - cold.optimum.final_speed_mps)
+    gap = np.array(apart)
+    print(f"consistent draws of {session_dir.name}, {gap.size} draws, load "
+          f"{os.getloadavg()[0]:.1f}: warm {np.mean(warm_cpu):.3f} s CPU a draw (median "
+          f"{np.median(warm_cpu):.3f}), from scratch {np.mean(cold_cpu):.3f} s (median "
+          f"{np.median(cold_cpu):.3f}); warm - multi-start speed: max |.| "
+          f"{np.max(np.abs(gap)):.2e} m/s, {int((gap < -1e-4).sum())} draws on a worse local "
+          f"optimum (by {-gap.min():.3f} m/s at most), {int((gap > 1e-4).sum())} on a better; "
+          f"{fell_back} fell back to the multi-start")
 
 
 def bench_staged(session_dir: Path, count: int, repeats: int = 3) -> None:
@@ -201,7 +271,9 @@ def main() -> None:
     parser.add_argument("--draws", type=int, default=8)
     parser.add_argument("--brute-draws", type=int, default=8)
     parser.add_argument("--repeats", type=int, default=2)
-    parser.add_argument("--skip-run", action="store_true", help="leave out the run_session pair")
+    parser.add_argument("--skip-run", action="store_true", help="leave out the run_session runs")
+    parser.add_argument("--consistent-draws", type=int, default=16,
+                        help="consistent draws timed warm against from scratch (0: none)")
     parser.add_argument("--brute-only", action="store_true",
                         help="only the fast path against the brute force")
     parser.add_argument("--brute-hold-cutoff", action="store_true",
@@ -229,6 +301,8 @@ def main() -> None:
         return
     if not args.skip_run:
         bench_run(args.session, args.repeats)
+    if args.consistent_draws > 0:
+        bench_consistent_draws(args.session, args.consistent_draws)
     if args.staged > 0:
         bench_staged(args.session, args.staged, args.staged_repeats)
     bench_draws(args.session, args.draws, args.brute_draws)

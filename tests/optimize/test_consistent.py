@@ -275,6 +275,23 @@ def test_the_bundled_samples_ask_a_human_s_torques_and_keep_the_foot(solved):
             assert np.max(np.abs(result.optimum.joint_torque_nm[:, i])) < most, (name, joint)
 
 
+def test_a_draw_warm_started_from_its_own_nominal_ends_at_the_nominal_optimum(solved):
+    """The uncertainty's warm start (``warm=``) on the nominal's own inputs: one start, from
+    the nominal's optimum, which it gives back (IPOPT's tolerance)."""
+    fitted, result, _, paper = solved["li-baoquan-k45"]
+    again = consistent.solve_consistent(fitted, paper, warm=result)
+    assert [(s.name, s.status) for s in again.starts] == [(consistent.WARM_START,
+                                                           "Solve_Succeeded")]
+    assert again.optimum.final_speed_mps == pytest.approx(result.optimum.final_speed_mps,
+                                                          abs=1e-6)
+    assert np.max(np.abs(again.optimum.posture_rad - result.optimum.posture_rad)) < 1e-4
+    assert np.max(np.abs(again.filmed.posture_rad - result.filmed.posture_rad)) < 1e-6
+    assert again.capacity_margin_n == pytest.approx(result.capacity_margin_n, abs=1e-3)
+    kept = result.warm_start
+    assert kept is not None and kept.optimum_x is not None
+    assert kept.optimum_x.shape == kept.reconciled_x.shape == kept.optimum_lam_x.shape
+
+
 def test_the_headline_s_distance_row_has_the_consistent_column(run):
     from skijump.pipeline.commands.run import headline
     from skijump.pipeline.run_results import SessionSummary

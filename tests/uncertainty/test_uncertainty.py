@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from skijump import fit, ingest, optimize
-from skijump.core.settings import SolverMethod
+from skijump.core.settings import DEFAULT_CONSISTENT_DRAWS, SolverMethod
 from skijump.errors import ConfigError
 from skijump.ingest.settings import TableReader, parse_uncertainty
 from skijump.uncertainty import QUANTITIES, SOURCES, Source, resolve_spreads, run_uncertainty
@@ -166,6 +166,13 @@ def test_the_consistent_model_gets_intervals_from_its_own_draws(nominal):
     assert block["faster_share"] in (0.0, 0.5, 1.0)  # of its (at most) two draws
     assert block["verdict"] == found.verdict() and "draws" in block["verdict"]
     assert _run(nominal, {"lift_drag_rel": 0.3}, draws=1).consistent is None
+    # With nothing uncertain the consistent interval is the nominal value itself.
+    still = run_uncertainty(session, fitted, solution, draws=1, spreads=ZERO,
+                            consistent=beyond, consistent_draws=2).consistent
+    assert (still.draws, still.failed, still.faster_share) == (0, 0, 1.0)
+    for name, found in still.intervals.items():
+        assert found.low == found.high == found.nominal and found.mc_error == 0.0, name
+    assert still.intervals["final_speed_mps"].nominal == beyond.optimum.final_speed_mps
 
 
 def test_default_spreads_come_from_the_session(nominal):
@@ -201,6 +208,11 @@ def test_parse_uncertainty_reads_draws_seed_and_spreads():
     assert (settings.draws, settings.seed, settings.spread_dict()) == (16, 5,
                                                                       {"digitising_px": 2.0})
     assert parse_uncertainty(None).draws == parse_uncertainty(_reader({})).draws
+    assert parse_uncertainty(None).consistent_draws == parse_uncertainty(
+        _reader({})).consistent_draws == DEFAULT_CONSISTENT_DRAWS
+    # By default at most the design's 2 draws plain rows; 0 turns it off.
+    assert parse_uncertainty(_reader({"draws": 2})).consistent_draws == 4
+    assert parse_uncertainty(_reader({"consistent_draws": 0})).consistent_draws == 0
 
 
 @pytest.mark.parametrize(("table", "message"), [
@@ -237,11 +249,20 @@ def test_run_writes_the_uncertainty_block_and_prints_the_verdict(tmp_path, capsy
     gain = block["intervals"]["speed_gain_mps"]
     assert gain["low"] <= gain["high"]
     assert set(block["indices"]) == {s.value for s in Source}
+    # The consistent model is drawn by default: its first 2 draws = 4 plain draws.
+    beyond = block["consistent"]
+    assert (beyond["model"], beyond["draws"]) == ("consistent", 4)
+    assert beyond["failed"] < 4
+    found = beyond["intervals"]["speed_gain_mps"]
+    assert math.isfinite(found["nominal"]) and found["low"] <= found["high"]
+    assert set(beyond["intervals"]) == {"final_speed_mps", "takeoff_angle_deg", "speed_gain_mps",
+                                        "distance_gain_m"}  # the sample has a hill
     out = capsys.readouterr().out
     assert f"90% in {gain['low']:+.2f}..{gain['high']:+.2f} m/s" in out
-    assert block["verdict"] in out
+    assert block["verdict"] in out and beyond["verdict"] in out
     config = (results / "config.toml").read_text(encoding="utf-8")
     assert "[uncertainty]" in config and "draws = 2" in config
+    assert "consistent_draws = 4" in config
 
 
 def test_draws_that_all_fail_give_no_interval_and_say_so():

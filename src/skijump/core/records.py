@@ -48,6 +48,7 @@ __all__ = [
     "StagedSolution",
     "ConsistentMotion",
     "ConsistentStart",
+    "ConsistentWarmStart",
     "ConsistentSolution",
     "CalibrationReport",
     "FilmPoints",
@@ -321,6 +322,28 @@ class ConsistentStart:
 
 
 @dataclass(frozen=True)
+class ConsistentWarmStart:
+    """Where the consistent model's two programs ended, to start a nearby solve from there.
+
+    The decision vector of the transcription (θ, θ̇, θ̈, v1 per node, then the jerk
+    per interval; units as those) and IPOPT's multipliers of its bounds and
+    constraints, of reconciling film and plate (``reconciled_*``) and of the
+    optimum (``optimum_*``; None where no start beat the filmed motion). The
+    uncertainty's draws start from the nominal's (``solve_consistent(..., warm=)``).
+    """
+
+    reconciled_x: NDArray[np.float64]
+    reconciled_lam_x: NDArray[np.float64]
+    reconciled_lam_g: NDArray[np.float64]
+    optimum_x: NDArray[np.float64] | None = None
+    optimum_lam_x: NDArray[np.float64] | None = None
+    optimum_lam_g: NDArray[np.float64] | None = None
+
+    def __post_init__(self) -> None:
+        _freeze(self)
+
+
+@dataclass(frozen=True)
 class ConsistentSolution:
     """The consistent optimum (a local one), the filmed motion through the same model, the starts.
 
@@ -334,7 +357,8 @@ class ConsistentSolution:
     reconciled with the centre of pressure under the foot (else the foot was
     widened to the film's, docs/model.md); ``torque_bounds_nm`` the bound on
     |τ| at the ankle, knee and hip [N·m] (the filmed motion's peaks; None
-    where the solve had none).
+    where the solve had none); ``warm_start`` where its programs ended (None
+    where not kept).
     """
 
     optimum: ConsistentMotion
@@ -351,6 +375,7 @@ class ConsistentSolution:
     rate_bounds_radps: NDArray[np.float64]
     filmed_within_foot: bool = True
     torque_bounds_nm: NDArray[np.float64] | None = None
+    warm_start: ConsistentWarmStart | None = None
 
     def __post_init__(self) -> None:
         _freeze(self)

@@ -248,6 +248,11 @@ UNCERTAINTY_SOURCES: tuple[str, ...] = (
 
 #: ``[uncertainty] draws`` when the file leaves it out (bench/uncertainty_bench.py).
 DEFAULT_UNCERTAINTY_DRAWS = 8
+#: How many of the draws ``[uncertainty] consistent_draws`` solves through the consistent
+#: model by default (at most 2 ``draws``, the design's A and B rows; docs/uncertainty.md,
+#: "Each model": the fewest whose verdict and interval held between seeds, within the
+#: bench's 10 s added to a run).
+DEFAULT_CONSISTENT_DRAWS = 16
 #: The most base draws ``[uncertainty] draws`` allows (each costs ``sources + 2`` solves).
 MAX_UNCERTAINTY_DRAWS = 4096
 
@@ -267,15 +272,17 @@ class UncertaintySettings:
         Spreads set in ``[uncertainty.spread]``, by source name; the other sources take
         their documented defaults.
     consistent_draws
-        How many of the draws (at most 2 ``draws``: the design's plain rows) are solved
-        through the consistent model too, for its own intervals; 0 (the default): none,
-        each costs a consistent solve (docs/uncertainty.md).
+        How many of the draws (at most 2 ``draws``: the design's A and B rows) are solved
+        through the consistent model too, for its own intervals, each warm-started from
+        the nominal consistent optimum; by default :data:`DEFAULT_CONSISTENT_DRAWS` (at
+        most 2 ``draws``); 0: none (docs/uncertainty.md, "Each model").
     """
 
     draws: int = field(default_factory=lambda: DEFAULT_UNCERTAINTY_DRAWS)
     seed: int = 0
     spread: tuple[tuple[str, float], ...] = ()
-    consistent_draws: int = 0
+    consistent_draws: int = field(default_factory=lambda: min(DEFAULT_CONSISTENT_DRAWS,
+                                                              2 * DEFAULT_UNCERTAINTY_DRAWS))
 
     def spread_dict(self) -> dict[str, float]:
         """The spreads set in the file, by source."""

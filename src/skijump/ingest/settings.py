@@ -237,7 +237,8 @@ class TableReader:
 
 def parse_uncertainty(reader: TableReader | None) -> UncertaintySettings:
     """``[uncertainty]``: ``draws`` (:data:`skijump.core.settings.DEFAULT_UNCERTAINTY_DRAWS`,
-    read when called), ``seed``, ``spread``, ``consistent_draws`` (0)."""
+    read when called), ``seed``, ``spread``, ``consistent_draws``
+    (:data:`skijump.core.settings.DEFAULT_CONSISTENT_DRAWS` or 2 ``draws``, the fewer)."""
     if reader is None:
         return UncertaintySettings()
     draws = reader.integer("draws", core_settings.DEFAULT_UNCERTAINTY_DRAWS, minimum=0,
@@ -246,8 +247,9 @@ def parse_uncertainty(reader: TableReader | None) -> UncertaintySettings:
         raise reader.error("draws", f"expected 0 or a power of two (Sobol' sequence), "
                                     f"found {draws}")
     seed = reader.integer("seed", 0, minimum=0, maximum=2**63 - 1)
-    consistent_draws = reader.integer("consistent_draws", 0, minimum=0,
-                                      maximum=2 * MAX_UNCERTAINTY_DRAWS)
+    consistent_draws = reader.integer(
+        "consistent_draws", min(core_settings.DEFAULT_CONSISTENT_DRAWS, 2 * draws), minimum=0,
+        maximum=2 * MAX_UNCERTAINTY_DRAWS)
     if consistent_draws > 2 * draws:
         raise reader.error("consistent_draws", f"expected at most 2 draws = {2 * draws} (the "
                                                f"design's plain draws), found {consistent_draws}")

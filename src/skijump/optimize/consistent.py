@@ -66,6 +66,7 @@ from skijump.core.records import (
     ConsistentMotion,
     ConsistentSolution,
     ConsistentStart,
+    ConsistentWarmStart,
     FitResult,
     ForceCoefficients,
     StagedSolution,
@@ -85,6 +86,7 @@ __all__ = [
     "RATE_FLOOR",
     "SKIPPED",
     "STARTS",
+    "WARM_START",
     "NODE_OUTPUTS",
     "capacity_margin",
     "integrate_jerk",
@@ -137,6 +139,10 @@ OBJECTIVES: dict[Objective, EdgeObjective] = {Objective.SPEED: _speed}
 #: (then held). Once two starts have ended at the same point (:data:`AGREE_OBJECTIVE`,
 #: :data:`AGREE_POSTURE_RAD`) the rest are skipped, and reported as such.
 STARTS: tuple[str, ...] = ("filmed", "paper-law", "filmed-faster")
+
+#: The start of a draw warm-started from a nominal solution (``solve_consistent(..., warm=)``):
+#: the nominal's optimum; the multi-start over :data:`STARTS` runs only where it fails.
+WARM_START = "nominal"
 
 #: Two starts end at the same point when their objectives differ by at most this (relative) ...
 AGREE_OBJECTIVE = 1e-6
@@ -814,23 +820,67 @@ def _measured_on_grid(time_s: NDArray[np.float64], sample_time_s: NDArray[np.flo
 
 @dataclass(frozen=True)
 class _Solve:
-    """One run of the program: its end, IPOPT's status, its worst violation, its objective."""
+    """One run of the program: its end, IPOPT's status, its worst violation, its objective,
+    and IPOPT's multipliers of the bounds and constraints there."""
 
     x: NDArray[np.float64]
     status: str
     violation: float
     value: float
+    lam_x: NDArray[np.float64]
+    lam_g: NDArray[np.float64]
+
+
+#: IPOPT's options of a warm start (beyond :data:`_IPOPT`, whose tolerance holds): start from
+#: the given point and multipliers, hardly pushed into the bounds' interior, with a small
+#: barrier parameter that IPOPT adapts (measured on the sample's draws: 4-17 iterations to
+#: reconcile, 17-34 to the optimum, against 19-26 and 28-82 a start from scratch;
+#: bench/README.md, "uncertainty").
+_WARM_IPOPT: dict[str, Any] = {
+    "warm_start_init_point": "yes", "mu_strategy": "adaptive", "mu_init": 1e-4,
+    "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6,
+    "warm_start_slack_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,
+    "warm_start_slack_bound_frac": 1e-6}
+
+
+@functools.cache
+def _warm_solver(n: int, edge_objective: EdgeObjective) -> Any:
+    """The program of :func:`_program` under IPOPT's warm-start options (:data:`_WARM_IPOPT`).
+
+    The same problem, the same derivatives: the compiled program's own oracle, its
+    gradient, its constraint Jacobian and its Hessian of the Lagrangian, taken from
+    its solver; only IPOPT's options differ (casadi fixes them when a solver is made).
+    """
+    import casadi
+
+    solver = _program(n, edge_objective).solver
+    return casadi.nlpsol(
+        "consistent_warm", "ipopt", solver.oracle(),
+        {**_IPOPT, "expand": False, "hess_lag": solver.get_function("nlp_hess_l"),
+         "jac_g": solver.get_function("nlp_jac_g"), "grad_f": solver.get_function("nlp_grad_f"),
+         "ipopt": {**_IPOPT["ipopt"], **_WARM_IPOPT}})
 
 
 def _run(program: _Program, x0: NDArray[np.float64], params: NDArray[np.float64],
          lbx: NDArray[np.float64], ubx: NDArray[np.float64], lbg: NDArray[np.float64],
-         ubg: NDArray[np.float64]) -> _Solve:
-    result = program.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+         ubg: NDArray[np.float64], *,
+         warm: tuple[Any, NDArray[np.float64], NDArray[np.float64]] | None = None) -> _Solve:
+    """One IPOPT run from ``x0``; with ``warm`` (the warm solver, the multipliers of the bounds
+    and of the constraints to start from) a warm start."""
+    if warm is None:
+        solver = program.solver
+        result = solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    else:
+        solver, lam_x0, lam_g0 = warm
+        result = solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, lam_x0=lam_x0,
+                        lam_g0=lam_g0)
     x = np.asarray(result["x"]).ravel()
     g_val = np.asarray(result["g"]).ravel()
     violation = float(max(np.max(lbg - g_val), np.max(g_val - ubg), 0.0))
-    return _Solve(x=x, status=str(program.solver.stats()["return_status"]),
-                  violation=violation, value=float(program.value(x, params)))
+    return _Solve(x=x, status=str(solver.stats()["return_status"]),
+                  violation=violation, value=float(program.value(x, params)),
+                  lam_x=np.asarray(result["lam_x"]).ravel(),
+                  lam_g=np.asarray(result["lam_g"]).ravel())
 
 
 def _same_end(a: _Solve, b: _Solve, n: int) -> bool:
@@ -863,7 +913,8 @@ def _program_values(n: int, **parts: Any) -> NDArray[np.float64]:
 
 def solve_consistent(fit: FitResult, paper: StagedSolution | None = None, *,
                      objective: Objective = Objective.SPEED,
-                     edge_objective: EdgeObjective | None = None) -> ConsistentSolution:
+                     edge_objective: EdgeObjective | None = None,
+                     warm: ConsistentSolution | None = None) -> ConsistentSolution:
     """The consistent optimum of the take-off (module docstring; docs/model.md).
 
     Parameters
@@ -881,11 +932,20 @@ def solve_consistent(fit: FitResult, paper: StagedSolution | None = None, *,
         The objective's function of (v1, v2) at the edge, for an objective that
         :data:`OBJECTIVES` does not hold ("distance": pipeline passes the
         flight stage's); by default ``OBJECTIVES[objective]``.
+    warm
+        A consistent solution of a nearby session (the uncertainty's nominal, of
+        which ``fit`` is a draw): film and plate are reconciled from its filmed
+        motion, and the optimum is sought from its optimum alone (the start
+        :data:`WARM_START`), the multi-start over :data:`STARTS` only where that
+        start ends infeasible or unsolved (where ``warm`` kept no ``warm_start``, or no
+        start of it beat its filmed motion, the multi-start alone). The answer is then
+        the local optimum reached from the nominal's, which need not be the one the
+        multi-start would pick.
 
     Returns
     -------
     ConsistentSolution
-        The best local optimum over :data:`STARTS` (the filmed motion when none
+        The best local optimum over the starts run (the filmed motion when none
         beats it), the filmed motion through the same model, every start.
 
     Raises
@@ -895,7 +955,7 @@ def solve_consistent(fit: FitResult, paper: StagedSolution | None = None, *,
         or the numbers break the solver (casadi's or numpy's error, named).
     """
     try:
-        return _solve(fit, paper, objective=objective, edge_objective=edge_objective)
+        return _solve(fit, paper, objective=objective, edge_objective=edge_objective, warm=warm)
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as error:
         raise OptimizeError(f"expected a solvable consistent model, found {type(error).__name__}:"
                             f" {str(error).strip().splitlines()[-1] if str(error).strip() else ''}",
@@ -903,7 +963,8 @@ def solve_consistent(fit: FitResult, paper: StagedSolution | None = None, *,
 
 
 def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective,
-           edge_objective: EdgeObjective | None) -> ConsistentSolution:
+           edge_objective: EdgeObjective | None,
+           warm: ConsistentSolution | None = None) -> ConsistentSolution:
     """:func:`solve_consistent` without its translation of the solver's errors."""
     chosen = edge_objective if edge_objective is not None else OBJECTIVES.get(objective)
     if chosen is None:
@@ -944,6 +1005,11 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
               "force_target": np.where(tracked, target, 0.0), "tracked": tracked,
               "torque_max": np.zeros(len(TORQUE_BOUNDED_JOINTS))}  # free while reconciling
     start_r = _pack(theta_r, omega_r, alpha_r, v1_r, jerk_r)
+    kept = None if warm is None else warm.warm_start
+    from_warm = None  # the reconciliation warm-started from the nominal's
+    if kept is not None and kept.reconciled_x.shape == start_r.shape:
+        start_r = np.asarray(kept.reconciled_x)
+        from_warm = (_warm_solver(n, chosen), kept.reconciled_lam_x, kept.reconciled_lam_g)
     # First with the centre of pressure under the foot (the filmed body was balanced) ...
     foot = {"heel": np.full(n + 1, FOOT_ON_SKI_M[0]), "toe": np.full(n + 1, FOOT_ON_SKI_M[1])}
     balanced_rows = np.concatenate([np.zeros(n_path), np.full(n_path, -np.inf),
@@ -951,7 +1017,7 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
                                     np.zeros(program.n_dynamics)])
     reconciled = _run(program, start_r,
                       _program_values(n, model=plain, w_fit=1.0, w_value=0.0, **common, **foot),
-                      lbx, ubx, balanced_rows, ubg)
+                      lbx, ubx, balanced_rows, ubg, warm=from_warm)
     within_foot = (reconciled.status in _SOLVED and reconciled.violation < FEASIBILITY_TOL
                    and _near_film(reconciled.x, n, theta_r))
     if not within_foot:  # ... else (no balanced motion near film and plate) without it
@@ -963,7 +1029,7 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
         reconciled = _run(program, start_r,
                           _program_values(n, model=plain, w_fit=1.0, w_value=0.0, **common,
                                           heel=np.zeros(n + 1), toe=np.zeros(n + 1)),
-                          lbx, ubx, relaxed, ubg)
+                          lbx, ubx, relaxed, ubg, warm=from_warm)
     nodes, jerk_f = _unpack(reconciled.x, n)
     theta_f, omega_f, alpha_f = integrate_jerk(nodes[0, 0:4], nodes[0, 4:8], nodes[0, 8:12],
                                            jerk_f, h)
@@ -1012,8 +1078,22 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
     filmed_value = float(program.value(starts_x["filmed"], solve_params))
     tried: list[ConsistentStart] = []
     best_x, best_value, improved = starts_x["filmed"], filmed_value, False
+    best: _Solve | None = None
     ends: list[_Solve] = []
-    for name in STARTS:
+    names: tuple[str, ...] = STARTS
+    if kept is not None and kept.optimum_x is not None and kept.optimum_lam_x is not None \
+            and kept.optimum_lam_g is not None and kept.optimum_x.shape == start_r.shape:
+        run = _run(program, np.asarray(kept.optimum_x), solve_params, lbx, ubx, lbg, ubg,
+                   warm=(_warm_solver(n, chosen), kept.optimum_lam_x, kept.optimum_lam_g))
+        tried.append(ConsistentStart(name=WARM_START, status=run.status, objective=run.value,
+                                     max_violation=run.violation))
+        logger.info("consistent start %s: %s, objective %.4f, violation %.1e", WARM_START,
+                    run.status, run.value, run.violation)
+        if run.status in _SOLVED and run.violation < FEASIBILITY_TOL:
+            names = ()  # the warm start reached a local optimum: the multi-start is not run
+            if run.value > best_value:
+                best_x, best_value, improved, best = run.x, run.value, True, run
+    for name in names:
         if name not in starts_x:
             continue
         if any(_same_end(a, b, n) for i, a in enumerate(ends) for b in ends[:i]):
@@ -1028,7 +1108,7 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
         if run.violation < FEASIBILITY_TOL:
             ends.append(run)
             if run.value > best_value:
-                best_x, best_value, improved = run.x, run.value, True
+                best_x, best_value, improved, best = run.x, run.value, True, run
     nodes, jerk_best = _unpack(best_x, n)
     theta, omega, alpha = integrate_jerk(nodes[0, 0:4], nodes[0, 4:8], nodes[0, 8:12], jerk_best, h)
     v1 = _speed_along(params, theta, omega, alpha, k_grid, v1_0, h)
@@ -1040,4 +1120,10 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
         starts=tuple(tried), improved=improved, reconcile_status=reconciled.status,
         capacity_margin_n=margin, cop_bounds_m=(float(heel.min()), float(toe.max())),
         filmed_within_foot=within_foot, torque_bounds_nm=torque_max,
-        posture_bounds_rad=np.stack([low, high]), rate_bounds_radps=rate_max)
+        posture_bounds_rad=np.stack([low, high]), rate_bounds_radps=rate_max,
+        warm_start=ConsistentWarmStart(
+            reconciled_x=reconciled.x, reconciled_lam_x=reconciled.lam_x,
+            reconciled_lam_g=reconciled.lam_g,
+            optimum_x=None if best is None else best.x,
+            optimum_lam_x=None if best is None else best.lam_x,
+            optimum_lam_g=None if best is None else best.lam_g))

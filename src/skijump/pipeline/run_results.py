@@ -553,6 +553,7 @@ def resolved_config(session: Session, fit: FitResult) -> dict[str, Any]:
     from skijump.uncertainty.sources import resolve_spreads
 
     config["uncertainty"] = {"draws": session.uncertainty.draws, "seed": session.uncertainty.seed,
+                             "consistent_draws": session.uncertainty.consistent_draws,
                              "spread": {source.value: spread for source, spread
                                         in resolve_spreads(session).items()}}
     for name, value in raw.items():  # sections this module does not resolve, kept as written

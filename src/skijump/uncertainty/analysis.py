@@ -126,15 +126,17 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def verdict(faster_share: float, draws: int) -> str:
+def verdict(faster_share: float, draws: int, *, counted: bool = False) -> str:
     """The plain sentence on a gain: faster in at least :data:`CONFIDENT_SHARE` of the draws,
-    or no gain beyond the model's error (NaN ``faster_share``: none of ``draws`` had one)."""
+    or no gain beyond the model's error (NaN ``faster_share``: none of ``draws`` had one);
+    ``counted``: the sentence says how many draws the share is of."""
     if not math.isfinite(faster_share):
         return f"no interval: none of the {draws} draws had an answer (docs/uncertainty.md)"
     share = 100.0 * faster_share
+    of = f"{draws} draws" if counted else "draws"
     if faster_share >= CONFIDENT_SHARE:
-        return f"the optimum is faster in {share:.0f}% of draws"
-    return f"no gain beyond the model's error (the optimum is faster in {share:.0f}% of draws)"
+        return f"the optimum is faster in {share:.0f}% of {of}"
+    return f"no gain beyond the model's error (the optimum is faster in {share:.0f}% of {of})"
 
 
 def _faster_share(gains: NDArray[np.float64]) -> float:
@@ -163,8 +165,9 @@ class ModelIntervals:
     faster_share: float = math.nan
 
     def verdict(self) -> str:
-        """A plain sentence on the model's gain."""
-        return verdict(self.faster_share, self.draws)
+        """A plain sentence on the model's gain, with the number of its draws (fewer than the
+        paper's: docs/uncertainty.md, "Each model")."""
+        return verdict(self.faster_share, self.draws, counted=True)
 
     def as_dict(self) -> dict[str, Any]:
         return {"model": self.model, "draws": self.draws, "failed": self.failed,
@@ -453,9 +456,13 @@ def _consistent_intervals(nominal: ConsistentSolution, fits: Mapping[int, FitRes
     """The consistent model's intervals over the draws in ``rows`` (beyond the paper).
 
     Each draw's fit (with its drawn problem) and staged optimum go through
-    :func:`skijump.optimize.solve_consistent`, as the nominal did; its gain is over the
-    draw's own filmed speed, and with ``distance`` (a hill) its take-off is flown for
-    ``distance_gain_m``. A draw without an answer counts in ``failed``.
+    :func:`skijump.optimize.solve_consistent` warm-started from the nominal (``warm``:
+    film and plate reconciled from the nominal's reconciliation, the optimum sought from
+    the nominal's alone, the multi-start only where that fails), so that a draw's answer
+    is the local optimum reached from the nominal's (docs/uncertainty.md, "Each model");
+    its gain is over the draw's own filmed speed, and with ``distance`` (a hill) its
+    take-off is flown for ``distance_gain_m``. A draw without an answer counts in
+    ``failed``.
     """
     from skijump.errors import OptimizeError
     from skijump.optimize import solve_consistent
@@ -464,7 +471,7 @@ def _consistent_intervals(nominal: ConsistentSolution, fits: Mapping[int, FitRes
     failed = len(rows) - len(fits)
     for row, fit_draw in fits.items():
         try:
-            motion = solve_consistent(fit_draw, solved[row]).optimum
+            motion = solve_consistent(fit_draw, solved[row], warm=nominal).optimum
         except (OptimizeError, ValueError, np.linalg.LinAlgError) as error:
             logger.debug("consistent draw %d failed: %s", row, error)
             failed += 1
@@ -479,16 +486,25 @@ def _consistent_intervals(nominal: ConsistentSolution, fits: Mapping[int, FitRes
         found.append([motion.final_speed_mps, math.degrees(motion.takeoff_angle_rad),
                       motion.final_speed_mps - float(np.hypot(*velocity)), flown])
     values = np.array(found).reshape(-1, 4)
-    centre = nominal.optimum
-    nominals = (centre.final_speed_mps, math.degrees(centre.takeoff_angle_rad),
-                centre.final_speed_mps - filmed_speed_mps,
-                math.nan if nominal_distance_gain_m is None else nominal_distance_gain_m)
+    nominals = _consistent_nominals(nominal, filmed_speed_mps, nominal_distance_gain_m)
     rng = np.random.default_rng([seed, 2])
-    quantities = CONSISTENT_QUANTITIES + (("distance_gain_m",)
-                                          if nominal_distance_gain_m is not None else ())
     return ModelIntervals("consistent", len(rows), failed, {
-        q: interval(values[:, i], nominals[i], rng=rng) for i, q in enumerate(quantities)},
-        faster_share=_faster_share(values[:, 2]))
+        q: interval(values[:, i], value, rng=rng) for i, (q, value) in enumerate(
+            nominals.items())}, faster_share=_faster_share(values[:, 2]))
+
+
+def _consistent_nominals(nominal: ConsistentSolution, filmed_speed_mps: float,
+                         nominal_distance_gain_m: float | None) -> dict[str, float]:
+    """The consistent model's nominal quantities (:data:`CONSISTENT_QUANTITIES`, then
+    ``distance_gain_m`` with a hill): its speed [m/s] and angle [deg] at the edge, its gain
+    over the filmed speed [m/s] and its distance gain [m]."""
+    centre = nominal.optimum
+    found = dict(zip(CONSISTENT_QUANTITIES, (
+        centre.final_speed_mps, math.degrees(centre.takeoff_angle_rad),
+        centre.final_speed_mps - filmed_speed_mps), strict=True))
+    if nominal_distance_gain_m is not None:
+        found["distance_gain_m"] = nominal_distance_gain_m
+    return found
 
 
 def _design(active: list[Source], draws: int, seed: int) -> NDArray[np.float64]:
@@ -656,6 +672,8 @@ def run_uncertainty(session: Session, fitted: FitResult, solution: StagedSolutio
                                        tuple(float(v) for v in bands["speed_mps"][1]))
     wanted = settings.consistent_draws if consistent_draws is None else consistent_draws
     beyond = None
+    consistent_gain_m = None if flights is None or flights.consistent is None \
+        else flights.consistent.distance_m - flights.filmed.distance_m
     if consistent is not None and wanted > 0 and active:
         rows = plain[:wanted]
         fits = {r: dataclasses.replace(drawn_fits[r], problem=problems[r],
@@ -663,8 +681,11 @@ def run_uncertainty(session: Session, fitted: FitResult, solution: StagedSolutio
                 for r in rows if r in solved}
         beyond = _consistent_intervals(
             consistent, fits, solved, nominal.headline[0], rows, seed, distance=distance,
-            nominal_distance_gain_m=None if flights is None or flights.consistent is None
-            else flights.consistent.distance_m - flights.filmed.distance_m)
+            nominal_distance_gain_m=consistent_gain_m)
+    elif consistent is not None and wanted > 0:  # nothing uncertain: the nominal itself
+        nominals = _consistent_nominals(consistent, nominal.headline[0], consistent_gain_m)
+        beyond = ModelIntervals("consistent", 0, 0, {q: _collapsed(v) for q, v in nominals.items()},
+                                faster_share=float(nominals["speed_gain_mps"] > 0))
     if failed:
         logger.warning("%d of %d uncertainty draws failed (left out of the intervals)", failed,
                        design.shape[0])
