@@ -19,7 +19,8 @@ draw re-runs:
   together (:func:`skijump.optimize.batch.solve_many`, every stage still proved), or
   one after another with a given ``solve`` (the distance objective);
 - with ``consistent_draws``, the design's first plain draws are solved through the
-  consistent model too, for its own intervals.
+  consistent model too, for its own intervals, each warm-started from the nominal
+  consistent optimum (the local optimum reached from there).
 
 The distance gain, where the session has a hill, is each draw's take-offs flown
 (``distance``, which the pipeline gives); without it, the nominal one moved by the
@@ -206,7 +207,7 @@ class UncertaintyResult:
             "failed": self.failed,
             "seed": self.seed,
             "level": self.level,
-            "model": "paper",  # the staged NP(1..n); the consistent model is not drawn
+            "model": "paper",  # the staged NP(1..n); the consistent model's is `consistent`
             "method": "brute force" if self.brute else "fast path",
             "spreads": dict(self.spreads),
             "intervals": {k: v.as_dict() for k, v in self.intervals.items()},
@@ -589,7 +590,7 @@ def run_uncertainty(session: Session, fitted: FitResult, solution: StagedSolutio
         The nominal consistent optimum (None: not drawn) and how many of the draws to
         solve through it too (``[uncertainty] consistent_draws`` by default; at most the
         design's 2N plain rows): :func:`skijump.optimize.solve_consistent` on each, a
-        second or two a draw.
+        third of a second a draw on the sample, warm-started from ``consistent``.
 
     Returns
     -------
