@@ -93,6 +93,7 @@ __all__ = [
     "model_parameters",
     "node_functions",
     "solve_consistent",
+    "toe_behind_edge",
 ]
 
 #: Intervals of the time grid over the take-off (a 0.2 s take-off: 6.7 ms; the film's 200 fps
@@ -152,10 +153,18 @@ AGREE_POSTURE_RAD = 1e-3
 #: The status of a start that was not run, because two before it ended at the same point.
 SKIPPED = "skipped: two starts before it ended at the same point"
 
-#: IPOPT through casadi: quiet, exact Hessians of the expanded (SX) graph, a cap on iterations
-#: (a start that hits it is reported as such).
-_IPOPT: dict[str, Any] = {"print_time": False, "expand": True,
-                          "ipopt": {"print_level": 0, "sb": "yes", "max_iter": 300, "tol": 1e-8}}
+#: IPOPT through casadi: quiet, exact derivatives (built node by node, :func:`_program`), a cap
+#: on iterations (a start that hits it is reported as such), and a barrier parameter that
+#: starts at 1e-3 instead of IPOPT's 0.1: every start is near a feasible motion, and on the
+#: samples this takes 30-40 iterations a start instead of up to 80, to the same optima
+#: (bench/README.md, "consistent"). The parameters' multipliers (``calc_lam_p``) are not
+#: computed after a solve: nothing reads them.
+_IPOPT: dict[str, Any] = {"print_time": False, "calc_lam_p": False,
+                          "ipopt": {"print_level": 0, "sb": "yes", "max_iter": 300, "tol": 1e-8,
+                                    "mu_init": 1e-3}}
+
+#: The node-by-node derivatives share their common subexpressions (a third fewer operations).
+_CSE: dict[str, Any] = {"cse": True}
 
 #: IPOPT's statuses of a solved program.
 _SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -498,36 +507,27 @@ def _jerk_misfit(jerk: Any) -> Any:
     return casadi.sumsqr(jerk / TYPICAL_JERK_RADPS3)
 
 
-@functools.cache
-def _program(n: int, edge_objective: EdgeObjective) -> _Program:
-    """Direct transcription on n intervals (module docstring), one NLP for two uses.
+def _node_rows(out: Any, heel: Any, toe: Any, weight: Any, torque_max: Any) -> Any:
+    """What each node adds to the constraints: its :func:`_path` rows and its v̇1 (row
+    :data:`_PATH_ROWS`), from the node function's outputs (one column per node)."""
+    import casadi
 
-    With ``w_fit = 1, w_value = 0`` and the capacity and torque rows relaxed (the foot's
-    kept, or relaxed too where no balanced motion is near the film) it reconciles film and
-    plate (:func:`_reconcile`); with ``w_fit = 0, w_value
-    = 1`` it is the consistent optimum. The Hessian of the Lagrangian is built
-    node by node (:func:`_hessian`).
+    return casadi.vertcat(_path(out, heel, toe, weight, torque_max), out[_A1, :])
+
+
+def _constraints(x_nodes: Any, jerk: Any, rows: Any, h: Any) -> Any:
+    """The program's constraints g from the nodes and their :func:`_node_rows`.
+
+    The path rows kind by kind (every node's first row, then every node's second, ...),
+    then the dynamics interval by interval: θ, θ̇, θ̈ exact under the interval's constant
+    jerk, v1 by the trapezoidal rule on the nodes' v̇1. Linear in ``x_nodes`` (13 rows:
+    θ, θ̇, θ̈, v1; one column per node), ``jerk`` (4 × n) and ``rows``; ``h`` the step [s].
     """
     import casadi
 
-    _, node = _node_functions()  # with the joint torques, which the path bounds
-    layout = _program_parameters(n)
-    p_all = casadi.MX.sym("p", sum(size for _, size in layout))
-    p, i = {}, 0
-    for name, size in layout:
-        p[name] = p_all[i:i + size]
-        i += size
-    x_nodes = casadi.MX.sym("x", 13, n + 1)  # θ, θ̇, θ̈, v1 per node
-    jerk = casadi.MX.sym("j", 4, n)  # the posture's third derivative per interval
-    w = casadi.vertcat(casadi.reshape(x_nodes, -1, 1), casadi.reshape(jerk, -1, 1))
+    n = jerk.shape[1]
     th, om, al, v = x_nodes[0:4, :], x_nodes[4:8, :], x_nodes[8:12, :], x_nodes[12, :]
-    model = casadi.repmat(p["model"], 1, n + 1)
-    out = node.map(n + 1)(th, om, al, v, p["k"].T, model)  # (12, n + 1)
-    split = _split(p["model"])
-    path = _path(out, p["heel"].T, p["toe"].T, split["total_mass"] * split["gravity"],
-                 casadi.repmat(p["torque_max"], 1, n + 1))
-    h = p["h"]
-    accel = out[_A1, :]
+    accel = rows[_PATH_ROWS, :]
     a, b = slice(0, n), slice(1, n + 1)
     dynamics = casadi.vertcat(
         th[:, b] - (th[:, a] + h * om[:, a] + h * h / 2 * al[:, a] + h**3 / 6 * jerk),
@@ -535,19 +535,110 @@ def _program(n: int, edge_objective: EdgeObjective) -> _Program:
         al[:, b] - (al[:, a] + h * jerk),
         v[:, b] - v[:, a] - h / 2 * (accel[:, a] + accel[:, b]),
     )
+    return casadi.vertcat(casadi.reshape(rows[:_PATH_ROWS, :].T, -1, 1),
+                          casadi.reshape(dynamics, -1, 1))
+
+
+def _split_program_parameters(p_all: Any, n: int) -> dict[str, Any]:
+    """The program's parameter vector, by :func:`_program_parameters`' names."""
+    p, i = {}, 0
+    for name, size in _program_parameters(n):
+        p[name] = p_all[i:i + size]
+        i += size
+    return p
+
+
+@functools.cache
+def _program(n: int, edge_objective: EdgeObjective) -> _Program:
+    """Direct transcription on n intervals (module docstring), one NLP for two uses.
+
+    With ``w_fit = 1, w_value = 0`` and the capacity and torque rows relaxed (the foot's
+    kept, or relaxed too where no balanced motion is near the film) it reconciles film and
+    plate (:func:`_reconcile`); with ``w_fit = 0, w_value
+    = 1`` it is the consistent optimum. The objective and constraints are expanded to one
+    SX graph; the constraints' Jacobian (:func:`_jacobian`) and the Lagrangian's Hessian
+    (:func:`_hessian`) are built node by node, which makes the build several times
+    cheaper than casadi's own derivatives of the whole graph, and the solve no slower.
+    """
+    import casadi
+
+    _, node = _node_functions()  # with the joint torques, which the path bounds
+    p_all = casadi.MX.sym("p", sum(size for _, size in _program_parameters(n)))
+    p = _split_program_parameters(p_all, n)
+    x_nodes = casadi.MX.sym("x", 13, n + 1)  # θ, θ̇, θ̈, v1 per node
+    jerk = casadi.MX.sym("j", 4, n)  # the posture's third derivative per interval
+    w = casadi.vertcat(casadi.reshape(x_nodes, -1, 1), casadi.reshape(jerk, -1, 1))
+    th, v = x_nodes[0:4, :], x_nodes[12, :]
+    model = casadi.repmat(p["model"], 1, n + 1)
+    out = node.map(n + 1)(th, x_nodes[4:8, :], x_nodes[8:12, :], v, p["k"].T, model)
+    split = _split(p["model"])
+    rows = _node_rows(out, p["heel"].T, p["toe"].T, split["total_mass"] * split["gravity"],
+                      casadi.repmat(p["torque_max"], 1, n + 1))
+    g = _constraints(x_nodes, jerk, rows, p["h"])
     film = casadi.reshape(p["theta_film"], 4, n + 1)
     misfit = (_node_misfit(th, film, out[_F, :], p["force_target"].T, p["tracked"].T)
               + _jerk_misfit(jerk)) / n
     value = edge_objective(v[0, n], out[_V2, n])
     objective = p["w_fit"] * misfit - p["w_value"] * value
-    g = casadi.vertcat(casadi.reshape(path.T, -1, 1), casadi.reshape(dynamics, -1, 1))
+    nlp = casadi.Function("nlp", [w, p_all], [objective, g]).expand()
+    w_sx, p_sx = casadi.SX.sym("x", w.shape[0]), casadi.SX.sym("p", p_all.shape[0])
+    f_sx, _ = nlp(w_sx, p_sx)
+    grad_f = casadi.Function("grad_f", [w_sx, p_sx], [f_sx, casadi.gradient(f_sx, w_sx)],
+                             ["x", "p"], ["f", "grad_f_x"])
     solver = casadi.nlpsol("consistent", "ipopt", {"x": w, "f": objective, "g": g, "p": p_all},
-                           {**_IPOPT, "hess_lag": _hessian(n, edge_objective)})
+                           {**_IPOPT, "hess_lag": _hessian(n, edge_objective),
+                            "jac_g": _jacobian(n, nlp), "grad_f": grad_f})
     sigma, lam = casadi.MX.sym("lam_f"), casadi.MX.sym("lam_g", g.shape[0])
     lagrangian = casadi.Function("lagrangian", [w, p_all, sigma, lam],
                                  [sigma * objective + casadi.dot(lam, g)])
     return _Program(solver=solver, value=casadi.Function("value", [w, p_all], [value]),
                     n_path=n + 1, n_dynamics=13 * n, lagrangian=lagrangian)
+
+
+def _jacobian(n: int, nlp: Any) -> Any:
+    """The Jacobian of the program's constraints, node by node: (x, p) → (g, ∂g/∂x).
+
+    The constraints (:func:`_constraints`) are linear in the nodes, the jerks and the
+    nodes' own rows (:func:`_node_rows`), and each node's rows depend on that node's 13
+    states alone. So ∂g/∂x = ∂g/∂x|_rows + ∂g/∂rows · blockdiag(∂rows_i/∂x_i): the first two
+    from the linear map (functions of the step h only), the blocks differentiated once on
+    one node and mapped (the same matrix as casadi's Jacobian of the whole program, built
+    in a fraction of its time; ``nlp`` gives g itself).
+    """
+    import casadi
+
+    _, node = _node_functions()
+    x = casadi.SX.sym("x", 13)
+    k_ratio, heel, toe = casadi.SX.sym("K"), casadi.SX.sym("heel"), casadi.SX.sym("toe")
+    model = casadi.SX.sym("model", _N_PARAMETERS)
+    torque_max = casadi.SX.sym("torque_max", len(TORQUE_BOUNDED_JOINTS))
+    out = node(x[0:4], x[4:8], x[8:12], x[12], k_ratio, model)
+    split = _split(model)
+    local = _node_rows(out, heel, toe, split["total_mass"] * split["gravity"], torque_max)
+    block = casadi.Function("node_jacobian", [x, k_ratio, heel, toe, model, torque_max],
+                            [casadi.jacobian(local, x)], _CSE)
+
+    x_lin, jerk_lin = casadi.SX.sym("x", 13, n + 1), casadi.SX.sym("j", 4, n)
+    rows_lin, h_lin = casadi.SX.sym("rows", _PATH_ROWS + 1, n + 1), casadi.SX.sym("h")
+    g_lin = _constraints(x_lin, jerk_lin, rows_lin, h_lin)
+    w_lin = casadi.vertcat(casadi.reshape(x_lin, -1, 1), casadi.reshape(jerk_lin, -1, 1))
+    linear = casadi.Function("linear", [h_lin], [
+        casadi.jacobian(g_lin, w_lin), casadi.jacobian(g_lin, casadi.reshape(rows_lin, -1, 1))])
+
+    n_w = 13 * (n + 1) + 4 * n
+    w = casadi.MX.sym("x", n_w)
+    p_all = casadi.MX.sym("p", sum(size for _, size in _program_parameters(n)))
+    p = _split_program_parameters(p_all, n)
+    nodes = casadi.reshape(w[:13 * (n + 1)], 13, n + 1)
+    blocks = block.map(n + 1)(nodes, p["k"].T, p["heel"].T, p["toe"].T,
+                              casadi.repmat(p["model"], 1, n + 1),
+                              casadi.repmat(p["torque_max"], 1, n + 1))
+    chain = casadi.horzcat(casadi.diagcat(*casadi.horzsplit(blocks, 13)),
+                           casadi.MX(casadi.Sparsity(blocks.shape[0] * (n + 1), 4 * n)))
+    by_w, by_rows = linear(p["h"])
+    return casadi.Function("jac_g", [w, p_all],
+                           [nlp(w, p_all)[1], by_w + casadi.mtimes(by_rows, chain)],
+                           ["x", "p"], ["g", "jac_g_x"])
 
 
 def _hessian(n: int, edge_objective: EdgeObjective) -> Any:
@@ -581,17 +672,14 @@ def _hessian(n: int, edge_objective: EdgeObjective) -> Any:
              - end_weight * edge_objective(x[12], out[_V2]))
     inputs = [x, lam, accel_weight, fit_weight, end_weight, k_ratio, heel, toe, film, target,
               tracked, model, torque_max]
-    block = casadi.Function("node_hessian", inputs, [casadi.triu(casadi.hessian(local, x)[0])])
+    block = casadi.Function("node_hessian", inputs, [casadi.triu(casadi.hessian(local, x)[0])],
+                            _CSE)
 
-    layout = _program_parameters(n)
     n_w, n_g = 13 * (n + 1) + 4 * n, _PATH_ROWS * (n + 1) + 13 * n
     w = casadi.MX.sym("x", n_w)
-    p_all = casadi.MX.sym("p", sum(size for _, size in layout))
+    p_all = casadi.MX.sym("p", sum(size for _, size in _program_parameters(n)))
     lam_f, lam_g = casadi.MX.sym("lam_f"), casadi.MX.sym("lam_g", n_g)
-    p, i = {}, 0
-    for name, size in layout:
-        p[name] = p_all[i:i + size]
-        i += size
+    p = _split_program_parameters(p_all, n)
     fit = lam_f * p["w_fit"] / n
     rate = lam_g[_PATH_ROWS * (n + 1) + 12::13]  # the v1 rows' multipliers, one an interval
     zero = casadi.MX.zeros(1, 1)
@@ -798,6 +886,26 @@ def _foot_bounds(values: NDArray[np.float64]
     return heel - 1e-6, toe + 1e-6
 
 
+def toe_behind_edge(toe_m: float, ankle_x_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The toe's bound at each node [m ahead of the ankle], kept behind the table's edge.
+
+    The table cannot push beyond its edge, so the centre of pressure stays behind it: at
+    node i at most x_edge − x_ankle(t_i) ahead of the ankle, with x_edge the ankle's position
+    when the take-off ends (the last node: the skis leave the table there, the sample
+    generator's convention; beyond the paper, docs/model.md).
+
+    Parameters
+    ----------
+    toe_m
+        The foot's toe [m ahead of the ankle] (:data:`FOOT_ON_SKI_M`).
+    ankle_x_m
+        The filmed ankle along the table at the nodes [m]: the optimum's ankle travels the
+        filmed distance to within its change of speed (0.2 % on the samples, under a
+        millimetre over the last nodes).
+    """
+    return np.minimum(toe_m, ankle_x_m[-1] - ankle_x_m)
+
+
 def _near_film(x: NDArray[np.float64], n: int, theta_film: NDArray[np.float64]) -> bool:
     """Whether a reconciled trajectory's posture stays within the film's noise.
 
@@ -856,7 +964,7 @@ def _warm_solver(n: int, edge_objective: EdgeObjective) -> Any:
     solver = _program(n, edge_objective).solver
     return casadi.nlpsol(
         "consistent_warm", "ipopt", solver.oracle(),
-        {**_IPOPT, "expand": False, "hess_lag": solver.get_function("nlp_hess_l"),
+        {**_IPOPT, "hess_lag": solver.get_function("nlp_hess_l"),
          "jac_g": solver.get_function("nlp_jac_g"), "grad_f": solver.get_function("nlp_grad_f"),
          "ipopt": {**_IPOPT["ipopt"], **_WARM_IPOPT}})
 
@@ -1011,12 +1119,15 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
         start_r = np.asarray(kept.reconciled_x)
         from_warm = (_warm_solver(n, chosen), kept.reconciled_lam_x, kept.reconciled_lam_g)
     # First with the centre of pressure under the foot (the filmed body was balanced) ...
-    foot = {"heel": np.full(n + 1, FOOT_ON_SKI_M[0]), "toe": np.full(n + 1, FOOT_ON_SKI_M[1])}
+    on_foot = {"heel": np.full(n + 1, FOOT_ON_SKI_M[0]),
+               "toe": toe_behind_edge(FOOT_ON_SKI_M[1],
+                                      np.interp(time_s, t_film[on_table], ankle[:, 0]))}
     balanced_rows = np.concatenate([np.zeros(n_path), np.full(n_path, -np.inf),
                                     np.zeros(2 * n_path), free_torques,
                                     np.zeros(program.n_dynamics)])
     reconciled = _run(program, start_r,
-                      _program_values(n, model=plain, w_fit=1.0, w_value=0.0, **common, **foot),
+                      _program_values(n, model=plain, w_fit=1.0, w_value=0.0, **common,
+                                      **on_foot),
                       lbx, ubx, balanced_rows, ubg, warm=from_warm)
     within_foot = (reconciled.status in _SOLVED and reconciled.violation < FEASIBILITY_TOL
                    and _near_film(reconciled.x, n, theta_r))
@@ -1038,8 +1149,7 @@ def _solve(fit: FitResult, paper: StagedSolution | None, *, objective: Objective
     margin = capacity_margin(values_f[:, _F], values_f[:, _CAP])
     params = _parameter_values(fit, margin, -ankle_y)
     if within_foot:  # the filmed motion keeps the foot (within ε): no widening
-        heel = np.full(n + 1, FOOT_ON_SKI_M[0])
-        toe = np.full(n + 1, FOOT_ON_SKI_M[1])
+        heel, toe = on_foot["heel"], on_foot["toe"]
     else:
         heel, toe = _foot_bounds(values_f)
     filmed = _motion(params, time_s, theta_f, omega_f, alpha_f, v1_f, k_grid, ankle_y, ankle_x0,
