@@ -249,9 +249,9 @@ UNCERTAINTY_SOURCES: tuple[str, ...] = (
 #: ``[uncertainty] draws`` when the file leaves it out (bench/uncertainty_bench.py).
 DEFAULT_UNCERTAINTY_DRAWS = 8
 #: How many of the draws ``[uncertainty] consistent_draws`` solves through the consistent
-#: model by default (at most 2 ``draws``, the design's A and B rows; docs/uncertainty.md,
-#: "Each model": the fewest whose verdict and interval held between seeds, within the
-#: bench's 10 s added to a run).
+#: model by default (at most 2 ``draws``, the design's A and B rows): the most that the
+#: bench's 10 s added to a run leaves room for beside the staged draws; on the sample its
+#: verdict still flips between seeds (docs/uncertainty.md, "Each model").
 DEFAULT_CONSISTENT_DRAWS = 16
 #: The most base draws ``[uncertainty] draws`` allows (each costs ``sources + 2`` solves).
 MAX_UNCERTAINTY_DRAWS = 4096

@@ -941,9 +941,9 @@ class _Solve:
 
 #: IPOPT's options of a warm start (beyond :data:`_IPOPT`, whose tolerance holds): start from
 #: the given point and multipliers, hardly pushed into the bounds' interior, with a small
-#: barrier parameter that IPOPT adapts (measured on the sample's draws: 4-17 iterations to
-#: reconcile, 17-34 to the optimum, against 19-26 and 28-82 a start from scratch;
-#: bench/README.md, "uncertainty").
+#: barrier parameter that IPOPT adapts (on 8 of the sample's draws about 9 iterations to
+#: reconcile and 23 to the optimum, against some 30 a start from scratch; a monotone
+#: barrier from 1e-3 or 1e-5 took 28-29; bench/README.md, "uncertainty").
 _WARM_IPOPT: dict[str, Any] = {
     "warm_start_init_point": "yes", "mu_strategy": "adaptive", "mu_init": 1e-4,
     "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6,
