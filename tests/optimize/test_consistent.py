@@ -302,6 +302,23 @@ def test_a_draw_warm_started_from_its_own_nominal_ends_at_the_nominal_optimum(so
     assert kept.optimum_x.shape == kept.reconciled_x.shape == kept.optimum_lam_x.shape
 
 
+def test_a_warm_start_that_fails_falls_back_to_the_multi_start(solved, monkeypatch):
+    """IPOPT's warm start stopped before it solved (no iteration allowed): the draw runs the
+    multi-start, whose answer it keeps."""
+    fitted, result, _, paper = solved["li-baoquan-k45"]
+    monkeypatch.setattr(consistent, "_WARM_IPOPT", {**consistent._WARM_IPOPT, "max_iter": 0})
+    consistent._warm_solver.cache_clear()
+    try:
+        again = consistent.solve_consistent(fitted, paper, warm=result)
+    finally:
+        consistent._warm_solver.cache_clear()
+    names = [s.name for s in again.starts]
+    assert names == [consistent.WARM_START, *consistent.STARTS]
+    assert again.starts[0].status == "Maximum_Iterations_Exceeded"
+    assert again.starts[1].status == "Solve_Succeeded"
+    assert again.improved and again.objective_value > again.filmed_objective_value
+
+
 def test_the_headline_s_distance_row_has_the_consistent_column(run):
     from skijump.pipeline.commands.run import headline
     from skijump.pipeline.run_results import SessionSummary
