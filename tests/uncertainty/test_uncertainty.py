@@ -415,3 +415,27 @@ def test_the_headline_gives_each_model_its_gains_with_intervals_and_its_verdict(
     assert _model_uncertainty_rows("consistent", None) == [
         "    consistent: not drawn ([uncertainty] consistent_draws = 0; docs/uncertainty.md)"]
     assert "objective" in _model_uncertainty_rows("consistent", None, "not with objective")[0]
+
+
+def test_a_consistent_draw_that_leaves_the_table_downwards_is_left_out(nominal, monkeypatch):
+    session, fitted, solution = nominal
+    beyond = optimize.solve_consistent(fitted, solution)
+    solve = optimize.solve_consistent
+    calls = []
+
+    def every_other_downwards(*args, **kwargs):  # as kang-jian-k90's seed-0 draw did
+        found = solve(*args, **kwargs)
+        calls.append(found)
+        if len(calls) % 2:
+            return found
+        velocity = np.array(found.optimum.com_velocity_mps)
+        velocity[-1, 1] = -0.75
+        return dataclasses.replace(found, optimum=dataclasses.replace(
+            found.optimum, com_velocity_mps=velocity))
+
+    monkeypatch.setattr(optimize, "solve_consistent", every_other_downwards)
+    found = run_uncertainty(session, fitted, solution, draws=1, seed=2,
+                            spreads={**ZERO, "lift_drag_rel": 0.3},
+                            consistent=beyond, consistent_draws=2).consistent
+    assert len(calls) == 2 and (found.draws, found.failed) == (2, 1)
+    assert found.intervals["takeoff_angle_deg"].low > 0.0

@@ -102,10 +102,20 @@ def _angle(velocity: NDArray[np.float64]) -> float:
     return math.degrees(math.atan2(velocity[1], velocity[0]))
 
 
+def leaves_upwards(velocity_mps: NDArray[np.float64]) -> bool:
+    """Whether a take-off leaves the edge upwards and forwards: v1 > 0 and v2 > 0.
+
+    ``velocity_mps`` the centre of mass's velocity at the edge in the table frame
+    (v1 along the table, v2 perpendicular to it, up) [m/s].
+    """
+    v1, v2 = (float(v) for v in velocity_mps)
+    return math.isfinite(v1) and math.isfinite(v2) and v2 > 0.0 and v1 > 0.0
+
+
 def _below_table(code: WarningCode, who: str, velocity: NDArray[np.float64]) -> Findings:
-    v1, v2 = (float(v) for v in velocity)
-    if math.isfinite(v1) and math.isfinite(v2) and v2 > 0.0 and v1 > 0.0:
+    if leaves_upwards(velocity):
         return ()
+    v1, v2 = (float(v) for v in velocity)
     return (Finding(code, f"the {who} centre of mass leaves the edge at {_angle(velocity):+.1f} "
                           f"deg (v1 {v1:+.2f}, v2 {v2:+.2f} m/s): expected upwards and forwards "
                           f"(v1 > 0, v2 > 0), not into or along the table"),)

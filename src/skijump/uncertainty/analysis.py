@@ -472,9 +472,11 @@ def _consistent_intervals(nominal: ConsistentSolution, fits: Mapping[int, FitRes
     is the local optimum reached from the nominal's (docs/uncertainty.md, "Each model");
     its gain is over the draw's own filmed speed, and with ``distance`` (a hill) its
     take-off is flown for ``distance_gain_m``. A draw without an answer counts in
-    ``failed``.
+    ``failed``, and so does one whose answer the judge would refuse as the nominal's:
+    a take-off that does not leave the table upwards (``consistent-takeoff-angle``).
     """
     from skijump.errors import OptimizeError
+    from skijump.judge.checks import leaves_upwards
     from skijump.optimize import solve_consistent
 
     found = []
@@ -484,6 +486,11 @@ def _consistent_intervals(nominal: ConsistentSolution, fits: Mapping[int, FitRes
             motion = solve_consistent(fit_draw, solved[row], warm=nominal).optimum
         except (OptimizeError, ValueError, np.linalg.LinAlgError) as error:
             logger.debug("consistent draw %d failed: %s", row, error)
+            failed += 1
+            continue
+        if not leaves_upwards(motion.com_velocity_mps[-1]):
+            logger.debug("consistent draw %d is implausible: it leaves the table at %+.2f deg",
+                         row, math.degrees(motion.takeoff_angle_rad))
             failed += 1
             continue
         _, velocity = fit_draw.kinematics.state_at(fit_draw.takeoff_end_s)
