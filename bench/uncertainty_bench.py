@@ -156,7 +156,7 @@ def bench_staged(session_dir: Path, count: int, repeats: int = 3) -> None:
     session = ingest.read_session(session_dir)
     fitted = fit.fit_session(session)
     nominal = optimize.solve(fitted.problem)
-    spreads = resolve_spreads(session)
+    spreads = resolve_spreads(session, fitted)
     rng = np.random.default_rng(1)
     problems = [_perturb_problem(fitted, session, spreads,
                                  {s: float(rng.random()) for s in Source}, 7)
