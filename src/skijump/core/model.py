@@ -205,8 +205,10 @@ def stage_box(problem: TakeoffProblem, stage: int,
     lower, upper = np.minimum(start, motion[1]), np.maximum(start, motion[1])
     if problem.posture_limits_rad is not None:
         low_limit, high_limit = problem.posture_limits_rad
-        lower = np.clip(lower, low_limit, high_limit)
-        upper = np.clip(upper, low_limit, high_limit)
+        # np.minimum/np.maximum rather than np.clip: the same numbers, a fifth of the time on
+        # four angles (the batch builds a box for every draw and stage).
+        lower = np.minimum(np.maximum(lower, low_limit), high_limit)
+        upper = np.minimum(np.maximum(upper, low_limit), high_limit)
     return lower, upper
 
 
