@@ -539,13 +539,18 @@ def _constraints(x_nodes: Any, jerk: Any, rows: Any, h: Any) -> Any:
                           casadi.reshape(dynamics, -1, 1))
 
 
-def _split_program_parameters(p_all: Any, n: int) -> dict[str, Any]:
-    """The program's parameter vector, by :func:`_program_parameters`' names."""
+def _parameter_symbol(n: int) -> tuple[Any, dict[str, Any]]:
+    """The program's parameter vector (casadi MX) and its parts by :func:`_program_parameters`'
+    names."""
+    import casadi
+
+    layout = _program_parameters(n)
+    p_all = casadi.MX.sym("p", sum(size for _, size in layout))
     p, i = {}, 0
-    for name, size in _program_parameters(n):
+    for name, size in layout:
         p[name] = p_all[i:i + size]
         i += size
-    return p
+    return p_all, p
 
 
 @functools.cache
@@ -563,8 +568,7 @@ def _program(n: int, edge_objective: EdgeObjective) -> _Program:
     import casadi
 
     _, node = _node_functions()  # with the joint torques, which the path bounds
-    p_all = casadi.MX.sym("p", sum(size for _, size in _program_parameters(n)))
-    p = _split_program_parameters(p_all, n)
+    p_all, p = _parameter_symbol(n)
     x_nodes = casadi.MX.sym("x", 13, n + 1)  # θ, θ̇, θ̈, v1 per node
     jerk = casadi.MX.sym("j", 4, n)  # the posture's third derivative per interval
     w = casadi.vertcat(casadi.reshape(x_nodes, -1, 1), casadi.reshape(jerk, -1, 1))
@@ -627,8 +631,7 @@ def _jacobian(n: int, nlp: Any) -> Any:
 
     n_w = 13 * (n + 1) + 4 * n
     w = casadi.MX.sym("x", n_w)
-    p_all = casadi.MX.sym("p", sum(size for _, size in _program_parameters(n)))
-    p = _split_program_parameters(p_all, n)
+    p_all, p = _parameter_symbol(n)
     nodes = casadi.reshape(w[:13 * (n + 1)], 13, n + 1)
     blocks = block.map(n + 1)(nodes, p["k"].T, p["heel"].T, p["toe"].T,
                               casadi.repmat(p["model"], 1, n + 1),
@@ -677,9 +680,8 @@ def _hessian(n: int, edge_objective: EdgeObjective) -> Any:
 
     n_w, n_g = 13 * (n + 1) + 4 * n, _PATH_ROWS * (n + 1) + 13 * n
     w = casadi.MX.sym("x", n_w)
-    p_all = casadi.MX.sym("p", sum(size for _, size in _program_parameters(n)))
+    p_all, p = _parameter_symbol(n)
     lam_f, lam_g = casadi.MX.sym("lam_f"), casadi.MX.sym("lam_g", n_g)
-    p = _split_program_parameters(p_all, n)
     fit = lam_f * p["w_fit"] / n
     rate = lam_g[_PATH_ROWS * (n + 1) + 12::13]  # the v1 rows' multipliers, one an interval
     zero = casadi.MX.zeros(1, 1)
